@@ -1,0 +1,227 @@
+"""Configuration: nested frozen dataclasses with defaults in code.
+
+TOML files in ``configs/`` only override these defaults. Unknown keys and
+values of the wrong type are a :class:`ConfigError` naming the file and key.
+:func:`to_toml` writes the resolved configuration next to every output.
+
+This module holds the machinery and the sections the parser needs; the
+mapper's top-level :class:`mapper.config.Config` nests them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import types
+import typing
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TypeVar
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+from frame_parser.errors import ConfigError
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Depth-sensor model of a triangulating (structured-light) camera.
+
+    Kinect v1 measures disparity, so depth noise grows with Z^2
+    (Khoshelham & Elberink 2012: sigma_Z ~= 1.425e-3 Z^2 m). The simulator
+    draws noise from this model and the parser weighs residuals with it.
+    """
+
+    depth_noise_coeff_per_m: float = 1.425e-3
+    """sigma_Z / Z^2, 1/m: depth standard deviation at 1 m, in metres."""
+    focal_baseline_px_m: float = 43.5
+    """Disparity (px) times depth (m): IR focal length 580 px times 0.075 m baseline."""
+    disparity_step_px: float = 0.125
+    """Disparity quantization step, px (Kinect v1: 1/8 pixel)."""
+    min_range_m: float = 0.5
+    """Nearest measurable depth, m."""
+    max_range_m: float = 4.5
+    """Depth beyond which readings drop out, m."""
+    dropout_ramp_m: float = 0.5
+    """Dropout probability rises linearly over this band before max_range_m, m."""
+    grazing_angle_deg: float = 78.0
+    """Incidence angle (ray against surface normal) beyond which readings drop out, degrees."""
+    edge_jump_m: float = 0.1
+    """A depth jump larger than this between neighbours is a depth edge, m."""
+    edge_dropout_prob: float = 0.6
+    """Probability that a pixel on a depth edge reads nothing."""
+    random_dropout_prob: float = 0.002
+    """Isolated missing readings anywhere, probability per pixel."""
+
+    @property
+    def disparity_noise_px(self) -> float:
+        """Gaussian disparity noise (px) such that, with quantization, sigma_Z = c Z^2."""
+        total = self.depth_noise_coeff_per_m * self.focal_baseline_px_m
+        quantization = self.disparity_step_px**2 / 12.0
+        return math.sqrt(max(total**2 - quantization, 0.0))
+
+
+# --------------------------------------------------------------------------
+# Loading and writing
+
+
+def load_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file; any problem is one :class:`ConfigError` naming it."""
+    path = Path(path)
+    try:
+        with path.open("rb") as handle:
+            return tomllib.load(handle)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, expected a TOML file") from None
+    except PermissionError:
+        raise ConfigError(f"{path}: not readable (permission denied)") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise ConfigError(f"{path}: not valid TOML ({error})") from None
+
+
+def from_mapping(cls: type[T], data: dict[str, Any], where: str = "") -> T:
+    """Build dataclass ``cls`` from a nested mapping, rejecting unknown keys.
+
+    Parameters
+    ----------
+    cls : dataclass type
+        The (frozen) dataclass to build; missing keys keep their defaults.
+    data : dict
+        Parsed TOML.
+    where : str
+        Dotted key path of ``data`` for error messages, e.g. ``"sensor"``.
+    """
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where or 'config'}: expected a table, got {_toml_type(data)}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ConfigError(f"unknown key {_join(where, unknown[0])!r} (known here: {', '.join(sorted(fields))})")
+    values = {}
+    for name, value in data.items():
+        values[name] = _coerce(value, hints[name], _join(where, name))
+    try:
+        return cls(**values)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as error:
+        raise ConfigError(f"{where or 'config'}: {error}") from None
+
+
+def merge(base: Any, overrides: dict[str, Any], where: str = "") -> Any:
+    """Return dataclass ``base`` with the keys of ``overrides`` replaced (recursively)."""
+    if not isinstance(overrides, dict):
+        raise ConfigError(f"{where or 'config'}: expected a table, got {_toml_type(overrides)}")
+    hints = typing.get_type_hints(type(base))
+    names = {f.name for f in dataclasses.fields(base)}
+    changes = {}
+    for key, value in overrides.items():
+        if key not in names:
+            raise ConfigError(f"unknown key {_join(where, key)!r} (known here: {', '.join(sorted(names))})")
+        current = getattr(base, key)
+        if dataclasses.is_dataclass(current) and isinstance(value, dict):
+            changes[key] = merge(current, value, _join(where, key))
+        else:
+            changes[key] = _coerce(value, hints[key], _join(where, key))
+    try:
+        return dataclasses.replace(base, **changes)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as error:
+        raise ConfigError(f"{where or 'config'}: {error}") from None
+
+
+def _join(where: str, key: str) -> str:
+    return f"{where}.{key}" if where else key
+
+
+def _coerce(value: Any, hint: Any, where: str) -> Any:
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        options = [a for a in args if a is not type(None)]
+        errors = []
+        for option in options:
+            try:
+                return _coerce(value, option, where)
+            except ConfigError as error:
+                errors.append(str(error))
+        raise ConfigError(errors[0])
+    if dataclasses.is_dataclass(hint):
+        return from_mapping(hint, value, where)
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{where}: expected an array, got {_toml_type(value)}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(v, args[0], f"{where}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConfigError(f"{where}: expected {len(args)} values, got {len(value)}")
+        return tuple(_coerce(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true or false, got {_toml_type(value)}")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}: expected an integer, got {_toml_type(value)}")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where}: expected a number, got {_toml_type(value)}")
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string, got {_toml_type(value)}")
+        return value
+    raise ConfigError(f"{where}: unsupported setting type {hint!r}")  # a bug in a dataclass, named
+
+
+def _toml_type(value: Any) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
+            list: "an array", dict: "a table"}.get(type(value), type(value).__name__)
+
+
+def to_toml(config: Any) -> str:
+    """Serialize a nested dataclass as TOML (the resolved configuration)."""
+    lines: list[str] = []
+    _write_table(config, [], lines)
+    return "\n".join(lines).strip() + "\n"
+
+
+def _write_table(obj: Any, path: list[str], lines: list[str]) -> None:
+    scalars, tables = [], []
+    for field in dataclasses.fields(obj):
+        value = getattr(obj, field.name)
+        (tables if dataclasses.is_dataclass(value) else scalars).append((field.name, value))
+    if path and scalars:
+        lines.append(f"\n[{'.'.join(path)}]")
+    for name, value in scalars:
+        if value is None:
+            lines.append(f"# {name} = (unset)")
+        else:
+            lines.append(f"{name} = {_toml_value(value)}")
+    for name, value in tables:
+        _write_table(value, path + [name], lines)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {type(value).__name__} as TOML")

@@ -1,0 +1,205 @@
+"""The frame-source interface every reader implements.
+
+A source is a sequence of :class:`~frame_parser.frame.RGBDFrame` in source
+order, indexed 0, 1, ...; that index, zero-padded to 6 digits, names every
+per-frame output. Iterating skips frames that cannot be read, with a warning
+each and a count in :attr:`FrameSource.skipped`; indexing raises
+:class:`InputError` for them.
+"""
+
+from __future__ import annotations
+
+import abc
+import logging
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from frame_parser.errors import InputError
+from frame_parser.frame import CameraIntrinsics, RGBDFrame
+from mapper.sources.images import read_color, read_depth
+
+log = logging.getLogger("floorplan.sources")
+
+MIRROR_Y = np.diag([1.0, -1.0, 1.0, 1.0])
+
+
+def frame_name(index: int) -> str:
+    """The 6-digit name of frame ``index`` in every per-frame output."""
+    return f"{index:06d}"
+
+
+@dataclass
+class SkippedFrame:
+    """A frame that could not be read, and why."""
+
+    index: int
+    reason: str
+
+
+class FrameSource(abc.ABC):
+    """An ordered, indexable sequence of RGB-D frames.
+
+    Attributes
+    ----------
+    kind : str
+        'tum', 'redwood', 'pair' or 'synthetic'.
+    path : Path
+        What the user named.
+    intrinsics : CameraIntrinsics
+    intrinsics_origin : str
+        Where the intrinsics came from, for the user.
+    depth_scale : float or None
+        Stored depth value per metre (None for sources that render metres).
+    timestamps : (N,) float64
+        Seconds, per frame.
+    notes : list of str
+        Things the user should know about how the source was read.
+    skipped : list of SkippedFrame
+        Frames iteration had to skip.
+    """
+
+    kind: str = "source"
+
+    def __init__(self, path: Path, intrinsics: CameraIntrinsics, intrinsics_origin: str,
+                 depth_scale: float | None, timestamps: np.ndarray,
+                 ground_truth: np.ndarray | None = None) -> None:
+        self.path = path
+        self.intrinsics = intrinsics
+        self.intrinsics_origin = intrinsics_origin
+        self.depth_scale = depth_scale
+        self.timestamps = np.asarray(timestamps, np.float64)
+        self._ground_truth = ground_truth
+        self.notes: list[str] = []
+        self.skipped: list[SkippedFrame] = []
+
+    def __len__(self) -> int:
+        return len(self.timestamps)
+
+    def __getitem__(self, index: int) -> RGBDFrame:
+        if isinstance(index, (bool, np.bool_)) or not isinstance(index, (int, np.integer)):
+            raise TypeError(f"frame index must be an integer, got {type(index).__name__}")
+        n = len(self)
+        if not -n <= index < n:
+            raise IndexError(f"frame {index} out of range (source has {n} frames)")
+        return self._load(int(index) % n)
+
+    def __iter__(self) -> Iterator[RGBDFrame]:
+        return self.frames()
+
+    def frames(self, every: int = 1, limit: int | None = None) -> Iterator[RGBDFrame]:
+        """Yield readable frames, every ``every``-th, at most ``limit`` of them.
+
+        Unreadable frames are skipped with a warning and recorded in
+        :attr:`skipped`; they do not count toward ``limit``.
+        """
+        if every < 1:
+            raise InputError(f"--every must be >= 1, got {every}")
+        yielded = 0
+        for index in range(0, len(self), every):
+            if limit is not None and yielded >= limit:
+                return
+            try:
+                frame = self[index]
+            except InputError as error:
+                self.skipped.append(SkippedFrame(index, str(error)))
+                log.warning("skipping frame %s: %s", frame_name(index), error)
+                continue
+            yielded += 1
+            yield frame
+
+    @property
+    def has_ground_truth(self) -> bool:
+        """Whether ground-truth camera poses exist for (some) frames."""
+        return self._ground_truth is not None and bool(np.isfinite(self._ground_truth[:, 0, 0]).any())
+
+    def ground_truth_pose(self, index: int) -> np.ndarray | None:
+        """(4, 4) float64 ``world_from_camera`` of frame ``index``, or None if unknown."""
+        if self._ground_truth is None:
+            return None
+        pose = self._ground_truth[index]
+        return None if not np.isfinite(pose[0, 0]) else pose.copy()
+
+    @property
+    def duration_s(self) -> float:
+        """Time from the first to the last frame, s."""
+        return float(self.timestamps[-1] - self.timestamps[0]) if len(self) > 1 else 0.0
+
+    @abc.abstractmethod
+    def _load(self, index: int) -> RGBDFrame:
+        """Read frame ``index`` (0 <= index < len); raise InputError if it cannot be read."""
+
+    def describe(self) -> dict:
+        """What ``floorplan info`` reports."""
+        k = self.intrinsics
+        gt_count = 0 if self._ground_truth is None else int(np.isfinite(self._ground_truth[:, 0, 0]).sum())
+        return {
+            "source": str(self.path), "kind": self.kind, "frames": len(self),
+            "resolution": [k.width, k.height],
+            "intrinsics": {"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy},
+            "intrinsics_origin": self.intrinsics_origin,
+            "depth_scale": self.depth_scale,
+            "duration_s": round(self.duration_s, 3),
+            "ground_truth": self.has_ground_truth, "ground_truth_frames": gt_count,
+            "notes": list(self.notes),
+        }
+
+
+class FileFrameSource(FrameSource):
+    """A source whose frames are pairs of image files (TUM, Redwood, a single pair)."""
+
+    def __init__(self, path: Path, color_paths: list[Path], depth_paths: list[Path], camera,
+                 timestamps: np.ndarray, ground_truth: np.ndarray | None = None) -> None:
+        super().__init__(path, camera.intrinsics, camera.origin, camera.depth_scale, timestamps, ground_truth)
+        self.color_paths = color_paths
+        self.depth_paths = depth_paths
+        if camera.mirror_y:
+            self.notes.append(
+                "fy < 0 in the camera file (y axis up the image): using |fy| and the ground truth "
+                "mirrored by diag(1, -1, 1), so images stay upright and poses stay proper rotations"
+            )
+            if ground_truth is not None:
+                self._ground_truth = MIRROR_Y @ ground_truth @ MIRROR_Y
+
+    def _load(self, index: int) -> RGBDFrame:
+        color_path, depth_path = self.color_paths[index], self.depth_paths[index]
+        rgb = read_color(color_path)
+        depth_m = read_depth(depth_path, self.depth_scale)
+        if rgb.shape[:2] != depth_m.shape:
+            raise InputError(
+                f"{depth_path}: depth is {depth_m.shape[1]}x{depth_m.shape[0]} but colour "
+                f"{color_path.name} is {rgb.shape[1]}x{rgb.shape[0]}"
+            )
+        k = self.intrinsics
+        if (k.width, k.height) != (rgb.shape[1], rgb.shape[0]):
+            raise IntrinsicsMismatch(
+                f"{color_path}: image is {rgb.shape[1]}x{rgb.shape[0]} but the intrinsics "
+                f"({self.intrinsics_origin}) are for {k.width}x{k.height}"
+            )
+        return RGBDFrame(rgb, depth_m, k, float(self.timestamps[index]), index)
+
+    def check_readable(self) -> None:
+        """Read frames until one loads; raise if intrinsics mismatch or nothing loads.
+
+        Called once when the source is opened, so that a wrong camera file is
+        one error up front rather than a skip on every frame.
+        """
+        first_error = None
+        for index in range(len(self)):
+            try:
+                self._load(index)
+                return
+            except IntrinsicsMismatch:
+                raise
+            except InputError as error:
+                first_error = first_error or error
+                if index >= 20:
+                    break
+        raise InputError(f"{self.path}: no readable frame among the first {min(len(self), 21)} ({first_error})")
+
+
+class IntrinsicsMismatch(InputError):
+    """The images are not of the size the intrinsics describe."""
+

@@ -1,0 +1,1 @@
+"""The synthetic building world: specs, geometry, rendering, sensor model, tours, ground truth."""

@@ -1,0 +1,171 @@
+"""Camera paths through a building: walking tours and random single views.
+
+Poses are ``world_from_camera`` (OpenCV camera: x right, y down, z forward;
+world z up). A person carries the camera at eye height, tilted down a little
+and rolled a little, walking from room to room through the openings and
+turning to look around in each room, as someone mapping a building would.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mapper.config import SimulationConfig
+from mapper.sources.synthetic.building import Building, clutter_boxes
+
+
+def camera_pose(position_w: np.ndarray, yaw_rad: float, pitch_rad: float, roll_rad: float) -> np.ndarray:
+    """``world_from_camera`` of a camera at ``position_w`` looking along heading ``yaw_rad``.
+
+    Yaw is measured in the world xy plane from +x toward +y; pitch > 0 looks
+    up; roll turns the image clockwise about the optical axis.
+    """
+    forward = np.array([math.cos(yaw_rad) * math.cos(pitch_rad), math.sin(yaw_rad) * math.cos(pitch_rad),
+                        math.sin(pitch_rad)])
+    right0 = np.array([math.sin(yaw_rad), -math.cos(yaw_rad), 0.0])
+    down0 = np.cross(forward, right0)
+    c, s = math.cos(roll_rad), math.sin(roll_rad)
+    right = c * right0 + s * down0
+    down = -s * right0 + c * down0
+    pose = np.eye(4)
+    pose[:3, :3] = np.column_stack([right, down, forward])
+    pose[:3, 3] = position_w
+    return pose
+
+
+def _free(building: Building, x: float, y: float, clearance_m: float) -> bool:
+    """(x, y) lies in a room, at least ``clearance_m`` from walls and clutter."""
+    room = building.room_at(x, y)
+    if room is None:
+        return False
+    rects = building.spec.rooms[room].rects
+    for dx, dy in ((clearance_m, 0), (-clearance_m, 0), (0, clearance_m), (0, -clearance_m)):
+        if not any(x0 <= x + dx <= x1 and y0 <= y + dy <= y1 for x0, y0, x1, y1 in rects) and \
+                building.room_at(x + dx, y + dy) is None:
+            return False
+    for item in building.spec.clutter:
+        for lo, hi in clutter_boxes(item):
+            if lo[0] - clearance_m < x < hi[0] + clearance_m and lo[1] - clearance_m < y < hi[1] + clearance_m:
+                return False
+    return True
+
+
+def random_views(building: Building, count: int, sim: SimulationConfig, rng: np.random.Generator) -> np.ndarray:
+    """``count`` independent views from random free places in random rooms.
+
+    Returns
+    -------
+    world_from_camera : (count, 4, 4) float64
+    """
+    areas = np.array([sum((r[2] - r[0]) * (r[3] - r[1]) for r in room.rects) for room in building.spec.rooms])
+    poses = []
+    attempts = 0
+    while len(poses) < count:
+        attempts += 1
+        if attempts > 200 * count + 1000:
+            raise ValueError(f"building {building.spec.name!r}: no free place for a camera")
+        room = building.spec.rooms[rng.choice(len(areas), p=areas / areas.sum())]
+        x0, y0, x1, y1 = room.rects[rng.integers(len(room.rects))]
+        x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
+        if not _free(building, x, y, 0.4):
+            continue
+        height = sim.eye_height_m + rng.uniform(-1, 1) * sim.eye_height_jitter_m
+        pitch = math.radians(rng.uniform(*sim.pitch_deg))
+        roll = math.radians(rng.uniform(-1, 1) * sim.roll_deg)
+        poses.append(camera_pose(np.array([x, y, height]), rng.uniform(-math.pi, math.pi), pitch, roll))
+    return np.array(poses)
+
+
+def _room_centre(building: Building, room: int) -> np.ndarray:
+    rects = building.spec.rooms[room].rects
+    x0, y0, x1, y1 = max(rects, key=lambda r: (r[2] - r[0]) * (r[3] - r[1]))
+    return np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+
+
+def _room_order(building: Building) -> list[tuple[int, int | None]]:
+    """Depth-first walk over rooms through openings: (room, opening used to enter)."""
+    neighbours: dict[int, list[tuple[int, int]]] = {}
+    for opening in building.openings:
+        if len(opening.rooms) == 2:
+            a, b = opening.rooms
+            neighbours.setdefault(a, []).append((b, opening.opening_id))
+            neighbours.setdefault(b, []).append((a, opening.opening_id))
+    order: list[tuple[int, int | None]] = [(0, None)]
+    visited = {0}
+
+    def visit(room: int) -> None:
+        for other, opening in sorted(neighbours.get(room, [])):
+            if other in visited:
+                continue
+            visited.add(other)
+            order.append((other, opening))
+            visit(other)
+            order.append((room, opening))  # walk back through the same opening
+
+    visit(0)
+    return order
+
+
+def tour(building: Building, count: int, sim: SimulationConfig, rng: np.random.Generator) -> np.ndarray:
+    """A walking tour of ``count`` frames: room to room through the openings.
+
+    In each room the walker goes to its centre and turns around once; between
+    rooms it passes each opening straight, 0.8 m before and after. The path
+    repeats if ``count`` frames outlast it.
+
+    Returns
+    -------
+    world_from_camera : (count, 4, 4) float64
+    """
+    order = _room_order(building)
+    waypoints = [(_room_centre(building, 0), True)]
+    for (room, opening_id), (previous, _) in zip(order[1:], order[:-1]):
+        opening = building.openings[opening_id]
+        centre = np.array(opening.center)
+        normal = np.array([0.0, 1.0]) if opening.axis == "x" else np.array([1.0, 0.0])
+        before, after = centre - 0.8 * normal, centre + 0.8 * normal
+        if building.room_at(*before) != previous:
+            before, after = after, before
+        waypoints += [(before, False), (after, False), (_room_centre(building, room), True)]
+    dt = 1.0 / sim.fps
+    step = sim.walk_speed_m_s * dt
+    turn_rate = math.radians(40.0)  # rad/s while looking around a room
+    positions, yaws = [], []
+    yaw = math.atan2(*(waypoints[1][0] - waypoints[0][0])[::-1]) if len(waypoints) > 1 else 0.0
+    position = waypoints[0][0].copy()
+    while len(positions) < count:
+        for target, look_around in waypoints:
+            delta = target - position
+            distance = float(np.linalg.norm(delta))
+            heading = math.atan2(delta[1], delta[0]) if distance > 1e-6 else yaw
+            for k in range(max(int(distance / step), 1 if distance > 1e-6 else 0)):
+                position = position + delta / max(distance / step, 1.0)
+                yaw = _approach(yaw, heading, math.radians(90.0) * dt)
+                positions.append(position.copy())
+                yaws.append(yaw)
+            position = target.copy()
+            if look_around:
+                for _ in range(int(2 * math.pi / (turn_rate * dt))):
+                    yaw += turn_rate * dt
+                    positions.append(position.copy())
+                    yaws.append(yaw)
+            if len(positions) >= count:
+                break
+        waypoints = waypoints[::-1]
+    phase = rng.uniform(0, 2 * math.pi, 3)
+    poses = []
+    lo, hi = sim.pitch_deg
+    for i in range(count):
+        t = i * dt
+        height = sim.eye_height_m + sim.eye_height_jitter_m * math.sin(0.35 * t + phase[0])
+        pitch = math.radians((lo + hi) / 2 + (hi - lo) / 2 * math.sin(0.23 * t + phase[1]))
+        roll = math.radians(sim.roll_deg * math.sin(0.31 * t + phase[2]))
+        poses.append(camera_pose(np.array([*positions[i], height]), yaws[i], pitch, roll))
+    return np.array(poses)
+
+
+def _approach(angle: float, target: float, max_step: float) -> float:
+    difference = (target - angle + math.pi) % (2 * math.pi) - math.pi
+    return angle + float(np.clip(difference, -max_step, max_step))

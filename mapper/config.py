@@ -36,6 +36,11 @@ class CameraConfig:
     depth_scale: float = 1000.0
     """Stored depth value per metre (PNG value / depth_scale = metres)."""
 
+    def __post_init__(self) -> None:
+        self.intrinsics()  # raises InputError for an impossible camera
+        if not self.depth_scale > 0:
+            raise ConfigError(f"camera.depth_scale must be positive, got {self.depth_scale}")
+
     def intrinsics(self) -> CameraIntrinsics:
         """The pinhole model of this section."""
         return CameraIntrinsics(self.fx, self.fy, self.cx, self.cy, self.width, self.height)
@@ -63,6 +68,8 @@ class SimulationConfig:
     """'tour' (walk through the rooms and doors) or 'random' (independent single views)."""
     walk_speed_m_s: float = 0.5
     """Camera speed along a tour, m/s (a slow walk, as when mapping)."""
+    look_around_deg_s: float = 45.0
+    """Turning rate while looking around at a room's centre, degrees/s."""
     eye_height_m: float = 1.45
     """Mean camera height above the floor, m."""
     eye_height_jitter_m: float = 0.1

@@ -13,7 +13,7 @@ import logging
 import sys
 
 SUBCOMMANDS = {
-    "demo": ("mapper.cli.demo", "simulate the embedded building and show what the project makes of it"),
+    "demo": ("mapper.cli.demo", "run the main job on the embedded synthetic building"),
     "simulate": ("mapper.cli.simulate", "render a synthetic building into a TUM-format folder with ground truth"),
     "info": ("mapper.cli.info", "describe a recording: frames, resolution, intrinsics, depth scale, ground truth"),
 }

@@ -15,6 +15,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--frames", type=int, metavar="N", help="number of frames (default: simulation.frames)")
     parser.add_argument("--views", choices=("tour", "random"), help="a walking tour or random single views")
     parser.add_argument("--no-noise", action="store_true", help="exact depth and colour, no sensor model")
+    parser.add_argument("--workers", type=int, default=2, metavar="N", help="render in N processes (default 2)")
     add_config_arguments(parser)
 
 
@@ -35,6 +36,6 @@ def run(args) -> int:
     spec, seed = parse_synthetic(args.building)
     source = SyntheticSource(spec, config, seed, args.building)
     out = prepare_out_dir(args.out)
-    summary = write_simulation(source, out, Progress("simulate"))
+    summary = write_simulation(source, out, args.workers, Progress("simulate"))
     print(json.dumps(summary))
     return 0

@@ -84,6 +84,7 @@ class Renderer:
             self._full_scene.add_triangles(c_vertices, c_triangles)
         self._faces = building.faces
         self._face_axis_is_x = np.array([f.axis == "x" for f in building.faces] + [False])
+        self._face_is_reveal = np.array([f.kind == "reveal" for f in building.faces] + [False])
         kinds = [c.kind for c in building.spec.clutter]
         palette = np.array([CLUTTER_COLOURS[k] for k in kinds] + [(0.5, 0.5, 0.5)])
         tint = np.random.default_rng(building.spec.seed + 7).uniform(0.75, 1.15, (len(palette), 1))
@@ -158,35 +159,33 @@ class Renderer:
         paint = WALL_PAINTS[(room + seed) % len(WALL_PAINTS)]
 
         walls = is_struct & (label >= LABEL_WALL0)
-        reveal = walls & np.array([f.kind == "reveal" for f in self._faces] + [False])[face]
-        grain = 1.0 + 0.05 * (_value_noise(s, z, 0.7, seed) - 0.5)
-        albedo[walls] = paint[walls] * grain[walls, None]
-        skirting = walls & (z < 0.09)
-        albedo[skirting] = np.array([0.93, 0.93, 0.9]) * 0.8
-        albedo[reveal] = np.array([0.62, 0.47, 0.32]) * (0.9 + 0.2 * _value_noise(s, z, 0.3, seed + 1)[reveal, None])
+        w = np.flatnonzero(walls)
+        albedo[w] = paint[w] * (1.0 + 0.05 * (_value_noise(s[w], z[w], 0.7, seed) - 0.5))[:, None]
+        albedo[walls & (z < 0.09)] = np.array([0.93, 0.93, 0.9]) * 0.8  # skirting board
+        r = np.flatnonzero(walls & self._face_is_reveal[face])
+        albedo[r] = np.array([0.62, 0.47, 0.32]) * (0.9 + 0.2 * _value_noise(s[r], z[r], 0.3, seed + 1))[:, None]
         soffit = is_struct & (label == LABEL_SOFFIT)
         albedo[soffit] = paint[soffit]
 
         floor = is_struct & (label == LABEL_FLOOR)
         style = (room + seed) % 3
-        planks = floor & (style == 0)
-        plank_row = np.floor(y / 0.19)
-        plank_col = np.floor((x + 0.7 * plank_row) / 1.3)
-        tone = 0.8 + 0.35 * _hash(plank_row, plank_col, seed)
-        gap = (np.abs(y / 0.19 - np.round(y / 0.19)) * 0.19 < 0.004)
-        albedo[planks] = np.array([0.58, 0.40, 0.24]) * tone[planks, None]
-        albedo[planks & gap] *= 0.55
-        tiles = floor & (style == 1)
-        grout = (np.minimum(np.abs(x / 0.5 - np.round(x / 0.5)), np.abs(y / 0.5 - np.round(y / 0.5))) * 0.5) < 0.006
-        albedo[tiles] = np.array([0.74, 0.73, 0.70]) * (0.92 + 0.12 * _hash(np.floor(x / 0.5), np.floor(y / 0.5), seed))[tiles, None]
-        albedo[tiles & grout] = np.array([0.42, 0.41, 0.40])
-        carpet = floor & (style == 2)
-        albedo[carpet] = np.array([0.38, 0.40, 0.46]) * (0.9 + 0.2 * _value_noise(x, y, 0.25, seed + 2))[carpet, None]
+        k = np.flatnonzero(floor & (style == 0))  # wooden planks along x
+        row = np.floor(y[k] / 0.19)
+        tone = 0.8 + 0.35 * _hash(row, np.floor((x[k] + 0.7 * row) / 1.3), seed)
+        gap = np.abs(y[k] / 0.19 - np.round(y[k] / 0.19)) * 0.19 < 0.004
+        albedo[k] = np.array([0.58, 0.40, 0.24]) * (tone * np.where(gap, 0.55, 1.0))[:, None]
+        k = np.flatnonzero(floor & (style == 1))  # 0.5 m tiles with grout
+        xk, yk = x[k], y[k]
+        grout = np.minimum(np.abs(xk / 0.5 - np.round(xk / 0.5)), np.abs(yk / 0.5 - np.round(yk / 0.5))) * 0.5 < 0.006
+        tile = np.array([0.74, 0.73, 0.70]) * (0.92 + 0.12 * _hash(np.floor(xk / 0.5), np.floor(yk / 0.5), seed))[:, None]
+        albedo[k] = np.where(grout[:, None], np.array([0.42, 0.41, 0.40]), tile)
+        k = np.flatnonzero(floor & (style == 2))  # carpet
+        albedo[k] = np.array([0.38, 0.40, 0.46]) * (0.9 + 0.2 * _value_noise(x[k], y[k], 0.25, seed + 2))[:, None]
 
         ceiling = is_struct & (label == LABEL_CEILING)
-        grid = (np.minimum(np.abs(x / 0.6 - np.round(x / 0.6)), np.abs(y / 0.6 - np.round(y / 0.6))) * 0.6) < 0.012
-        albedo[ceiling] = np.array([0.93, 0.93, 0.92])
-        albedo[ceiling & grid] = np.array([0.72, 0.72, 0.72])
+        k = np.flatnonzero(ceiling)  # suspended-ceiling grid
+        grid = np.minimum(np.abs(x[k] / 0.6 - np.round(x[k] / 0.6)), np.abs(y[k] / 0.6 - np.round(y[k] / 0.6))) * 0.6 < 0.012
+        albedo[k] = np.where(grid[:, None], np.array([0.72, 0.72, 0.72]), np.array([0.93, 0.93, 0.92]))
 
         glass = np.zeros(n, bool)
         for index, (feature_face, feature, kind) in enumerate(self._features):

@@ -108,17 +108,8 @@ def _room_order(building: Building) -> list[tuple[int, int | None]]:
     return order
 
 
-def tour(building: Building, count: int, sim: SimulationConfig, rng: np.random.Generator) -> np.ndarray:
-    """A walking tour of ``count`` frames: room to room through the openings.
-
-    In each room the walker goes to its centre and turns around once; between
-    rooms it passes each opening straight, 0.8 m before and after. The path
-    repeats if ``count`` frames outlast it.
-
-    Returns
-    -------
-    world_from_camera : (count, 4, 4) float64
-    """
+def _waypoints(building: Building) -> list[tuple[np.ndarray, bool]]:
+    """(x, y) targets of one pass, and whether to look around there."""
     order = _room_order(building)
     waypoints = [(_room_centre(building, 0), True)]
     for (room, opening_id), (previous, _) in zip(order[1:], order[:-1]):
@@ -129,31 +120,62 @@ def tour(building: Building, count: int, sim: SimulationConfig, rng: np.random.G
         if building.room_at(*before) != previous:
             before, after = after, before
         waypoints += [(before, False), (after, False), (_room_centre(building, room), True)]
+    return waypoints
+
+
+def _walk(waypoints, sim: SimulationConfig, yaw: float) -> tuple[list[np.ndarray], list[float]]:
+    """Positions and headings, one per frame, along ``waypoints``."""
     dt = 1.0 / sim.fps
     step = sim.walk_speed_m_s * dt
-    turn_rate = math.radians(40.0)  # rad/s while looking around a room
-    positions, yaws = [], []
-    yaw = math.atan2(*(waypoints[1][0] - waypoints[0][0])[::-1]) if len(waypoints) > 1 else 0.0
+    turn_rate = math.radians(sim.look_around_deg_s)
     position = waypoints[0][0].copy()
-    while len(positions) < count:
-        for target, look_around in waypoints:
-            delta = target - position
-            distance = float(np.linalg.norm(delta))
-            heading = math.atan2(delta[1], delta[0]) if distance > 1e-6 else yaw
-            for k in range(max(int(distance / step), 1 if distance > 1e-6 else 0)):
-                position = position + delta / max(distance / step, 1.0)
-                yaw = _approach(yaw, heading, math.radians(90.0) * dt)
+    positions, yaws = [], []
+    for target, look_around in waypoints:
+        delta = target - position
+        distance = float(np.linalg.norm(delta))
+        heading = math.atan2(delta[1], delta[0]) if distance > 1e-6 else yaw
+        for _ in range(int(distance / step)):
+            position = position + delta * (step / distance)
+            yaw = _approach(yaw, heading, math.radians(90.0) * dt)
+            positions.append(position.copy())
+            yaws.append(yaw)
+        position = target.copy()
+        if look_around:
+            for _ in range(int(2 * math.pi / (turn_rate * dt))):
+                yaw += turn_rate * dt
                 positions.append(position.copy())
                 yaws.append(yaw)
-            position = target.copy()
-            if look_around:
-                for _ in range(int(2 * math.pi / (turn_rate * dt))):
-                    yaw += turn_rate * dt
-                    positions.append(position.copy())
-                    yaws.append(yaw)
-            if len(positions) >= count:
-                break
+    return positions, yaws
+
+
+def tour_length(building: Building, sim: SimulationConfig) -> int:
+    """Frames of one pass of :func:`tour` through every room."""
+    return len(_walk(_waypoints(building), sim, 0.0)[0])
+
+
+def tour(building: Building, count: int, sim: SimulationConfig, rng: np.random.Generator) -> np.ndarray:
+    """A walking tour of ``count`` frames: room to room through the openings.
+
+    In each room the walker goes to its centre and turns around once; between
+    rooms it passes each opening straight, 0.8 m before and after. Past the
+    end of one pass it walks the same way back, and so on.
+
+    Returns
+    -------
+    world_from_camera : (count, 4, 4) float64
+    """
+    waypoints = _waypoints(building)
+    positions, yaws = [], []
+    yaw = 0.0
+    while len(positions) < count:
+        more, more_yaws = _walk(waypoints, sim, yaw)
+        if not more:
+            more, more_yaws = [waypoints[0][0]], [yaw]
+        positions += more
+        yaws += more_yaws
+        yaw = yaws[-1]
         waypoints = waypoints[::-1]
+    dt = 1.0 / sim.fps
     phase = rng.uniform(0, 2 * math.pi, 3)
     poses = []
     lo, hi = sim.pitch_deg

@@ -16,7 +16,9 @@ evaluation runs on the same files a real recording gives, and ``gt/``:
 
 from __future__ import annotations
 
+import concurrent.futures
 import json
+import multiprocessing
 from collections.abc import Callable
 from pathlib import Path
 
@@ -32,25 +34,39 @@ from mapper.sources.synthetic.spec import spec_to_toml
 SEEN_BIN_M = 0.05
 
 
-def write_simulation(source: SyntheticSource, out_dir: Path,
+def write_simulation(source: SyntheticSource, out_dir: Path, workers: int = 1,
                      progress: Callable[[int, int], None] | None = None) -> dict:
-    """Render every frame of ``source`` into ``out_dir``; return a summary."""
-    sim = source.config.simulation
+    """Render every frame of ``source`` into ``out_dir``; return a summary.
+
+    ``workers`` > 1 renders chunks of frames in that many processes; the files
+    written are the same as with one (every frame's noise is seeded by its index).
+    """
     for sub in ("rgb", "depth", "gt/labels", "gt/layout_depth"):
         (out_dir / sub).mkdir(parents=True, exist_ok=True)
     names = [f"{t:.6f}" for t in source.timestamps]
     seen: dict[int, set] = {}
     observed: dict[int, set] = {}
-    for index in range(len(source)):
-        view = source.render(index)
-        write_color(out_dir / "rgb" / f"{names[index]}.png", view.rgb)
-        write_depth(out_dir / "depth" / f"{names[index]}.png", view.depth_m, sim.depth_scale)
-        cv2.imwrite(str(out_dir / "gt" / "labels" / f"{index:06d}.png"), view.labels)
-        write_depth(out_dir / "gt" / "layout_depth" / f"{index:06d}.png", view.layout_depth_m, 1000.0)
-        _accumulate(seen, view.layout_face, view.layout_s)
-        _accumulate(observed, view.observed_face, view.layout_s)
-        if progress is not None:
-            progress(index + 1, len(source))
+    indices = list(range(len(source)))
+    if workers <= 1 or len(indices) < 2 * workers:
+        for index in indices:
+            _write_frame(source, out_dir, index, names[index], seen, observed)
+            if progress is not None:
+                progress(index + 1, len(source))
+    else:
+        chunk = max(1, min(25, len(indices) // (4 * workers)))
+        jobs = [(source.spec, source.config, source.seed, str(source.path), str(out_dir), indices[k:k + chunk])
+                for k in range(0, len(indices), chunk)]
+        done = 0
+        context = multiprocessing.get_context("spawn")  # open3d's thread pools do not survive fork
+        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
+            for chunk_seen, chunk_observed, count in pool.map(_write_chunk, jobs):
+                for store, part in ((seen, chunk_seen), (observed, chunk_observed)):
+                    for face, bins in part.items():
+                        store.setdefault(face, set()).update(bins)
+                done += count
+                if progress is not None:
+                    progress(done, len(source))
+    sim = source.config.simulation
     (out_dir / "rgb.txt").write_text("# timestamp filename\n" + "".join(f"{n} rgb/{n}.png\n" for n in names))
     (out_dir / "depth.txt").write_text("# timestamp filename\n" + "".join(f"{n} depth/{n}.png\n" for n in names))
     write_tum_trajectory(out_dir / "groundtruth.txt", source.timestamps, source.poses)
@@ -65,6 +81,27 @@ def write_simulation(source: SyntheticSource, out_dir: Path,
     write_resolved(source.config, out_dir)
     return {"frames": len(source), "rooms": len(plan["rooms"]), "wall_faces": len(plan["walls"]),
             "doors": len(plan["doors"]), "out": str(out_dir)}
+
+
+def _write_frame(source: SyntheticSource, out_dir: Path, index: int, name: str, seen: dict, observed: dict) -> None:
+    depth_scale = source.config.simulation.depth_scale
+    view = source.render(index)
+    write_color(out_dir / "rgb" / f"{name}.png", view.rgb)
+    write_depth(out_dir / "depth" / f"{name}.png", view.depth_m, depth_scale)
+    cv2.imwrite(str(out_dir / "gt" / "labels" / f"{index:06d}.png"), view.labels)
+    write_depth(out_dir / "gt" / "layout_depth" / f"{index:06d}.png", view.layout_depth_m, 1000.0)
+    _accumulate(seen, view.layout_face, view.layout_s)
+    _accumulate(observed, view.observed_face, view.layout_s)
+
+
+def _write_chunk(job) -> tuple[dict, dict, int]:
+    spec, config, seed, name, out_dir, indices = job
+    source = SyntheticSource(spec, config, seed, name)
+    seen: dict[int, set] = {}
+    observed: dict[int, set] = {}
+    for index in indices:
+        _write_frame(source, Path(out_dir), index, f"{source.timestamps[index]:.6f}", seen, observed)
+    return seen, observed, len(indices)
 
 
 def _accumulate(store: dict[int, set], faces: np.ndarray, s: np.ndarray) -> None:

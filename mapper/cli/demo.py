@@ -1,0 +1,87 @@
+"""``floorplan demo``: the main job on the embedded synthetic building.
+
+Until the mapper lands this simulates the building of
+``datasets/synthetic/office_corridor.toml`` (a tour through every room),
+reads the written sequence back through the TUM reader as any recording
+would be read, and draws what it holds: a contact sheet of frames with their
+ground truth, and the ground-truth plan with the camera's path.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+
+DEFAULT_BUILDING = Path(__file__).resolve().parents[2] / "datasets" / "synthetic" / "office_corridor.toml"
+DEMO_FPS = 6.0
+"""The demo's camera rate: the same walk as at 30 Hz with a fifth of the frames, so it runs in a minute or two."""
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--out", default="out/demo", metavar="DIR", help="output folder (default out/demo)")
+    parser.add_argument("--building", default=str(DEFAULT_BUILDING), metavar="SPEC|synthetic:SEED",
+                        help="building to simulate (default: the embedded office_corridor)")
+    parser.add_argument("--frames", type=int, metavar="N", help="frames to simulate (default: one full tour)")
+    parser.add_argument("--workers", type=int, default=2, metavar="N", help="render in N processes (default 2)")
+    parser.add_argument("--config", metavar="FILE", help="TOML overrides (configs/*.toml)")
+
+
+def run(args) -> int:
+    import cv2
+    import numpy as np
+
+    from frame_parser.errors import InputError
+    from mapper.cli.common import Progress, load, prepare_out_dir
+    from mapper.sources import open_source
+    from mapper.sources.images import read_depth
+    from mapper.sources.synthetic.building import Building
+    from mapper.sources.synthetic.source import SyntheticSource, parse_synthetic
+    from mapper.sources.synthetic.tour import tour_length
+    from mapper.sources.synthetic.writer import write_simulation
+    from mapper.viz.sheets import caption, colourize_depth, colourize_labels, draw_plan, grid
+
+    if not args.building.startswith("synthetic:") and not Path(args.building).is_file():
+        raise InputError(f"{args.building}: building spec not found (run from a clone of the repository, "
+                         "or pass --building SPEC|synthetic:SEED)")
+    started = time.perf_counter()
+    config = load(args)
+    spec, seed = parse_synthetic(args.building)
+    sim = dataclasses.replace(config.simulation, fps=DEMO_FPS)
+    frames = args.frames or tour_length(Building(spec), sim)
+    config = dataclasses.replace(config, simulation=dataclasses.replace(sim, frames=frames))
+    out = prepare_out_dir(args.out)
+    sequence_dir = prepare_out_dir(out / "sequence")
+    print(f"demo: simulating {spec.name!r}: a {frames}-frame tour at {DEMO_FPS:g} Hz -> {sequence_dir}")
+    summary = write_simulation(SyntheticSource(spec, config, seed, args.building), sequence_dir, args.workers,
+                               Progress("simulate"))
+
+    source = open_source(sequence_dir)  # read back exactly as a user's recording is read
+    info = source.describe()
+    rows = []
+    for index in np.linspace(0, len(source) - 1, 4).astype(int):
+        frame = source[int(index)]
+        labels = cv2.imread(str(sequence_dir / "gt" / "labels" / f"{index:06d}.png"), cv2.IMREAD_UNCHANGED)
+        layout = read_depth(sequence_dir / "gt" / "layout_depth" / f"{index:06d}.png", 1000.0)
+        rows.append([caption(frame.rgb, f"frame {index:06d}"), caption(colourize_depth(frame.depth_m), "sensor depth"),
+                     caption(colourize_labels(labels), "ground-truth layout labels"),
+                     caption(colourize_depth(layout), "ground-truth layout depth")])
+    frames_png = out / "frames.png"
+    cv2.imwrite(str(frames_png), cv2.cvtColor(grid(rows), cv2.COLOR_RGB2BGR))
+    import json
+
+    plan = json.loads((sequence_dir / "gt" / "building.json").read_text())
+    trajectory = np.array([source.ground_truth_pose(i)[:2, 3] for i in range(len(source))])
+    plan_png = out / "plan.png"
+    cv2.imwrite(str(plan_png), cv2.cvtColor(draw_plan(plan, trajectory), cv2.COLOR_RGB2BGR))
+
+    print(f"demo: read back {info['frames']} frames ({info['resolution'][0]}x{info['resolution'][1]}, "
+          f"{info['duration_s']:.1f} s, ground truth for {info['ground_truth_frames']})")
+    print(f"demo: building: {summary['rooms']} rooms, {summary['wall_faces']} wall faces, {summary['doors']} doors")
+    print("demo: wrote")
+    print(f"  {sequence_dir}/            TUM-format RGB-D sequence (rgb/, depth/, rgb.txt, depth.txt, groundtruth.txt, camera.json)")
+    print(f"  {sequence_dir}/gt/         ground truth: building.json, labels/, layout_depth/, seen.json, spec.toml")
+    print(f"  {frames_png}    frames with their ground truth")
+    print(f"  {plan_png}      ground-truth floor plan and the camera's path")
+    print(f"demo: done in {time.perf_counter() - started:.0f} s")
+    return 0

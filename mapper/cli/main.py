@@ -37,9 +37,9 @@ def main(argv: list[str] | None = None) -> int:
     # Parse the global part first; the chosen subcommand builds its own parser lazily.
     index = next((i for i, a in enumerate(argv) if a in SUBCOMMANDS), None)
     if index is None:
-        args = parser.parse_args(argv)
+        parser.parse_args(argv)  # --help, or an error for an unknown command
         parser.print_help()
-        return 0 if not argv or args.command is None and ("-h" in argv or "--help" in argv) else 2
+        return 0 if not argv else 2
     globals_ns = parser.parse_args(argv[:index])
     name = argv[index]
     module_name, help_text = SUBCOMMANDS[name]

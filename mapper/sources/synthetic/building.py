@@ -340,6 +340,15 @@ class Building:
         raise InputError(f"building {self.spec.name!r}: no wall face of axis {feature.axis!r} "
                          f"passes within 0.05 m of {list(feature.at)}")
 
+    def in_opening(self, x: float, y: float) -> bool:
+        """Whether (x, y) lies in the passage of an opening, inside the wall's thickness."""
+        for o in self.openings:
+            along, across = (x, y) if o.axis == "x" else (y, x)
+            centre = o.center[0] if o.axis == "x" else o.center[1]
+            if abs(along - centre) <= o.width_m / 2 and o.lines[0] - _EPS <= across <= o.lines[1] + _EPS:
+                return True
+        return False
+
     def room_at(self, x: float, y: float) -> int | None:
         """Index of the room whose free floor contains (x, y), or None."""
         for r, room in enumerate(self.spec.rooms):

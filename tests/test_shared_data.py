@@ -1,0 +1,50 @@
+"""Real benchmark data nobody here wrote (../shared/data); skipped where it is absent."""
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from mapper.sources import open_source
+from mapper.sources.base import MIRROR_Y
+from tests.conftest import shared_dataset
+
+OVERLAP_MEDIAN_M = 0.04  # two nearby frames back-projected with the ground truth overlay this well
+
+
+def world_cloud(source, index, pose=None):
+    frame = source[index]
+    pose = source.ground_truth_pose(index) if pose is None else pose
+    points_c = source.intrinsics.backproject(frame.depth_m).reshape(-1, 3)
+    points_c = points_c[frame.depth_m.ravel() > 0][::7]
+    return points_c @ pose[:3, :3].T + pose[:3, 3]
+
+
+def median_gap(a, b):
+    return float(np.median(cKDTree(a).query(b)[0]))
+
+
+def test_icl_livingroom_reads_as_redwood_with_its_trajectory():
+    source = open_source(shared_dataset("icl_livingroom1_micro"))
+    assert source.kind == "redwood" and len(source) == 211
+    assert (source.intrinsics.width, source.intrinsics.height, source.intrinsics.fx) == (640, 480, 525.0)
+    assert source.has_ground_truth and all(source.ground_truth_pose(i) is not None for i in range(211))
+    frame = source[100]
+    valid = frame.depth_m[frame.depth_m > 0]
+    assert valid.size > 0.8 * frame.depth_m.size and 0.3 < np.median(valid) < 6.0
+    assert len(list(source.frames(every=10))) == 22 and not source.skipped
+    assert median_gap(world_cloud(source, 0), world_cloud(source, 30)) < OVERLAP_MEDIAN_M
+
+
+def test_icl_office_reads_depth_first_associations_and_mirrors_negative_fy():
+    source = open_source(shared_dataset("icl_office_kt0"))
+    assert source.kind == "tum" and len(source) == 100
+    assert source.intrinsics.fy == 480.0 and any("fy < 0" in n for n in source.notes)
+    assert source.color_paths[0].parent.name == "rgb" and source.depth_paths[0].parent.name == "depth"
+    assert source.timestamps[0] == 2.0
+    for i in (0, 50, 99):
+        assert np.linalg.det(source.ground_truth_pose(i)[:3, :3]) == pytest.approx(1.0)
+    ours = median_gap(world_cloud(source, 0), world_cloud(source, 60))
+    literal = median_gap(world_cloud(source, 0, MIRROR_Y @ source.ground_truth_pose(0) @ MIRROR_Y),
+                         world_cloud(source, 60, MIRROR_Y @ source.ground_truth_pose(60) @ MIRROR_Y))
+    assert ours < OVERLAP_MEDIAN_M
+    assert literal > 2 * ours  # read literally (fy = +480, poses unmirrored) the frames do not overlay

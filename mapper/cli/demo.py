@@ -59,15 +59,15 @@ def run(args) -> int:
     source = open_source(sequence_dir)  # read back exactly as a user's recording is read
     info = source.describe()
     rows = []
-    for index in np.linspace(0, len(source) - 1, 4).astype(int):
+    for index in _telling_frames(sequence_dir, len(source), 4):
         frame = source[int(index)]
-        labels = cv2.imread(str(sequence_dir / "gt" / "labels" / f"{index:06d}.png"), cv2.IMREAD_UNCHANGED)
+        labels = _labels(sequence_dir, index)
         layout = read_depth(sequence_dir / "gt" / "layout_depth" / f"{index:06d}.png", 1000.0)
         rows.append([caption(frame.rgb, f"frame {index:06d}"), caption(colourize_depth(frame.depth_m), "sensor depth"),
                      caption(colourize_labels(labels), "ground-truth layout labels"),
                      caption(colourize_depth(layout), "ground-truth layout depth")])
     frames_png = out / "frames.png"
-    cv2.imwrite(str(frames_png), cv2.cvtColor(grid(rows), cv2.COLOR_RGB2BGR))
+    cv2.imwrite(str(frames_png), cv2.cvtColor(grid(rows, scale=0.4), cv2.COLOR_RGB2BGR))
     import json
 
     plan = json.loads((sequence_dir / "gt" / "building.json").read_text())
@@ -85,3 +85,28 @@ def run(args) -> int:
     print(f"  {plan_png}      ground-truth floor plan and the camera's path")
     print(f"demo: done in {time.perf_counter() - started:.0f} s")
     return 0
+
+
+def _labels(sequence_dir: Path, index: int):
+    import cv2
+
+    return cv2.imread(str(sequence_dir / "gt" / "labels" / f"{index:06d}.png"), cv2.IMREAD_UNCHANGED)
+
+
+def _telling_frames(sequence_dir: Path, count: int, wanted: int) -> list[int]:
+    """One frame per stretch of the tour, the one whose layout shows the most walls and floor."""
+    import numpy as np
+
+    chosen = []
+    for stretch in np.array_split(np.arange(count), wanted):
+        best, best_score = int(stretch[0]), -1.0
+        for index in stretch[:: max(1, len(stretch) // 12)]:
+            labels = _labels(sequence_dir, int(index))
+            values, counts = np.unique(labels, return_counts=True)
+            share = counts / labels.size
+            walls = int(np.sum((values >= 10) & (share > 0.03)))
+            score = walls + 2.0 * float(share[values == 1].sum())
+            if score > best_score:
+                best, best_score = int(index), score
+        chosen.append(best)
+    return chosen

@@ -115,3 +115,13 @@ def test_truncated_image_in_info_is_one_line(tmp_path):
 def test_unknown_subcommand_option_exits_2(tmp_path):
     result = floorplan("info", "--bogus")
     assert result.returncode == 2 and "Traceback" not in result.stderr
+
+
+def test_info_check_counts_skipped_frames_at_the_end(tmp_path):
+    folder = make_tum(tmp_path / "seq", n=5)
+    bad = sorted((folder / "depth").iterdir())[3]
+    bad.write_bytes(b"")
+    result = floorplan("info", folder, "--check")
+    assert result.returncode == 0, result.stderr
+    assert "checked      4 frames read, 1 skipped" in result.stdout
+    assert "skipping frame 000003" in result.stderr and "zero-byte" in result.stderr

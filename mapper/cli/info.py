@@ -11,6 +11,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--depth", metavar="FILE", help="a single 16-bit depth PNG (with --rgb)")
     parser.add_argument("--camera", metavar="FILE", help="camera.json to use when the recording has none")
     parser.add_argument("--config", metavar="FILE", help="TOML overrides (configs/*.toml)")
+    parser.add_argument("--check", action="store_true", help="read every frame and count the unreadable ones")
+    parser.add_argument("--every", type=int, default=1, metavar="N", help="with --check: every N-th frame")
+    parser.add_argument("--limit", type=int, metavar="N", help="with --check: at most N frames")
     parser.add_argument("--json", action="store_true", help="print JSON instead of text")
 
 
@@ -29,6 +32,10 @@ def run(args) -> int:
     else:
         raise InputError("no SOURCE given (a recording folder, a spec .toml, synthetic:SEED, or --rgb/--depth)")
     info = source.describe()
+    if args.check:
+        read = sum(1 for _ in source.frames(args.every, args.limit))
+        info["checked"] = {"read": read, "skipped": len(source.skipped),
+                           "skipped_frames": [{"index": s.index, "reason": s.reason} for s in source.skipped]}
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
@@ -43,4 +50,7 @@ def run(args) -> int:
     print(f"ground truth {gt}")
     for note in info["notes"]:
         print(f"note         {note}")
+    if args.check:
+        checked = info["checked"]
+        print(f"checked      {checked['read']} frames read, {checked['skipped']} skipped (unreadable)")
     return 0

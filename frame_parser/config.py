@@ -15,7 +15,7 @@ import math
 import sys
 import types
 import typing
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -65,6 +65,63 @@ class SensorConfig:
         total = self.depth_noise_coeff_per_m * self.focal_baseline_px_m
         quantization = self.disparity_step_px**2 / 12.0
         return math.sqrt(max(total**2 - quantization, 0.0))
+
+
+@dataclass(frozen=True)
+class SegmentationConfig:
+    """Sec. II-A: Canny edges, Delaunay triangulation of the edgels, heap merging."""
+
+    blur_sigma_px: float = 1.0
+    """Gaussian blur before Canny, px (0 = none): sensor noise makes spurious edgels."""
+    canny_low: float = 30.0
+    """Canny hysteresis low threshold, 8-bit intensity gradient."""
+    canny_high: float = 80.0
+    """Canny hysteresis high threshold."""
+    edgel_spacing_px: int = 3
+    """Keep at most one edgel per cell of this size as a triangulation vertex, px."""
+    border_spacing_px: int = 16
+    """Vertices along the image border, px apart."""
+    grid_spacing_px: int = 48
+    """Extra vertices on a coarse grid, px apart, so that textureless areas get bounded triangles
+    (the paper is silent; without them one sliver can span a whole wall and the floor). 0 = none."""
+    merge_threshold: float = 0.10
+    """Stop merging when the cheapest normalized boundary cost exceeds this."""
+    edge_weight: float = 0.25
+    """Cost added per unit fraction of a shared boundary lying on Canny edgels."""
+    min_region_px: int = 120
+    """Regions smaller than this are merged into their cheapest neighbour at the end, px."""
+
+
+@dataclass(frozen=True)
+class PlanesConfig:
+    """Sec. II-B: affine disparity models per region by RANSAC, then coplanar merging."""
+
+    min_points: int = 150
+    """Fewest depth samples that make a planar segment."""
+    ransac_iterations: int = 24
+    """Hypotheses per RANSAC round (the segmentation seeds them well, so few are needed)."""
+    inlier_sigmas: float = 3.0
+    """Inlier band in disparity, in units of the sensor's disparity noise."""
+    min_disparity_band_per_m: float = 0.0015
+    """Floor of the inlier band in disparity, 1/m (keeps clean synthetic or real depth from over-splitting)."""
+    max_planes_per_region: int = 4
+    """Recursive splits of one region's points into planar parts."""
+    merge_angle_deg: float = 6.0
+    """Segments merge when their normals differ by less than this, degrees."""
+    merge_residual_sigmas: float = 2.0
+    """... and the merged fit's median disparity residual stays within this many noise sigmas."""
+    min_depth_m: float = 0.3
+    """Depth samples nearer than this are ignored, m."""
+    max_depth_m: float = 8.0
+    """Depth samples farther than this are ignored, m."""
+
+
+@dataclass(frozen=True)
+class ParserConfig:
+    """Every setting of the per-frame parser; one setting serves every frame, as in the paper."""
+
+    segmentation: SegmentationConfig = field(default_factory=SegmentationConfig)
+    planes: PlanesConfig = field(default_factory=PlanesConfig)
 
 
 # --------------------------------------------------------------------------

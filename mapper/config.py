@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from frame_parser.config import SensorConfig, from_mapping, load_toml, merge, to_toml
+from frame_parser.config import ParserConfig, SensorConfig, from_mapping, load_toml, merge, to_toml
 from frame_parser.errors import ConfigError
 from frame_parser.frame import CameraIntrinsics
 
@@ -95,6 +95,7 @@ class Config:
     sensor: SensorConfig = field(default_factory=SensorConfig)
     sources: SourceConfig = field(default_factory=SourceConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    parser: ParserConfig = field(default_factory=ParserConfig)
 
 
 def load_config(path: str | Path | None = None) -> Config:

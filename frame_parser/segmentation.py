@@ -1,0 +1,307 @@
+"""Sec. II-A — edge-accurate segmentation of the colour image.
+
+Canny edgels (thinned to one per small cell), the image border and a coarse
+grid are triangulated (Delaunay, OpenCV's ``Subdiv2D``), so triangle sides
+follow image edges. Triangles are then merged agglomeratively: a heap holds
+every pair of adjacent regions keyed by a *normalized boundary cost*, the
+cheapest pair is merged, and the merged region's pairs are re-keyed, until the
+cheapest cost exceeds a threshold.
+
+The paper leaves the cost open (PAPER.md, **open**). Ours grows with the
+colour difference of the two regions' mean HSV (embedded as a cone,
+(S cos H, S sin H, V), so hue wraps and is ignored where saturation is low),
+grows with the fraction of their shared boundary that lies on Canny edgels,
+and falls with the shared boundary relative to the smaller perimeter:
+
+    cost(a, b) = (|c_a - c_b| + edge_weight * f_edge(a, b)) / sqrt(L_ab / min(P_a, P_b))
+
+Regions below ``min_region_px`` are finally merged into their cheapest neighbour.
+"""
+
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from frame_parser.config import SegmentationConfig
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """Result of Sec. II-A.
+
+    Attributes
+    ----------
+    labels : (H, W) int32
+        Region index of every pixel, 0 .. n_regions - 1 (every pixel in exactly one region).
+    edges : (H, W) bool
+        Canny edgels.
+    vertices_px : (V, 2) float64
+        Triangulation vertices, pixel (u, v).
+    triangles : (T, 3) int32
+        Vertex indices of each Delaunay triangle.
+    triangle_region : (T,) int32
+        Region of each triangle.
+    mean_hsv : (R, 3) float64
+        Mean colour of each region as (S cos H, S sin H, V), each in [-1, 1] / [0, 1].
+    region_px : (R,) int64
+        Pixels per region.
+    """
+
+    labels: np.ndarray
+    edges: np.ndarray
+    vertices_px: np.ndarray
+    triangles: np.ndarray
+    triangle_region: np.ndarray
+    mean_hsv: np.ndarray
+    region_px: np.ndarray
+
+    @property
+    def n_regions(self) -> int:
+        """Number of regions R."""
+        return int(self.region_px.shape[0])
+
+
+def colour_embedding(rgb: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8 RGB -> (H, W, 3) float32 HSV cone (S cos H, S sin H, V), in [-1, 1]."""
+    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV_FULL).astype(np.float32)
+    hue = hsv[..., 0] * np.float32(2 * np.pi / 256)
+    sat = hsv[..., 1] / np.float32(255)
+    val = hsv[..., 2] / np.float32(255)
+    return np.stack([sat * np.cos(hue), sat * np.sin(hue), val], axis=-1)
+
+
+def detect_edges(rgb: np.ndarray, config: SegmentationConfig) -> np.ndarray:
+    """(H, W) bool Canny edgels of the intensity image."""
+    gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
+    if config.blur_sigma_px > 0:
+        gray = cv2.GaussianBlur(gray, (0, 0), config.blur_sigma_px)
+    return cv2.Canny(gray, config.canny_low, config.canny_high, L2gradient=True) > 0
+
+
+def triangulation_vertices(edges: np.ndarray, config: SegmentationConfig) -> np.ndarray:
+    """Vertices to triangulate: thinned edgels, the border, a coarse grid.
+
+    Returns
+    -------
+    vertices_px : (V, 2) float64
+        Unique pixel (u, v) positions.
+    """
+    h, w = edges.shape
+    rows, cols = np.nonzero(edges)
+    cell = max(int(config.edgel_spacing_px), 1)
+    _, first = np.unique((rows // cell) * (w // cell + 1) + cols // cell, return_index=True)
+    points = [np.stack([cols[first], rows[first]], axis=1).astype(np.float64)]
+    # Canny finds no edgels on the outermost pixels: carry edges that reach the border onto it,
+    # so that no border triangle bridges them.
+    near = max(cell, 3)
+    for mask, fix in ((rows < near, lambda r, c: (np.zeros_like(r), c)),
+                      (rows >= h - near, lambda r, c: (np.full_like(r, h - 1), c)),
+                      (cols < near, lambda r, c: (r, np.zeros_like(c))),
+                      (cols >= w - near, lambda r, c: (r, np.full_like(c, w - 1)))):
+        r, c = fix(rows[mask], cols[mask])
+        points.append(np.stack([c, r], axis=1).astype(np.float64))
+    step = max(int(config.border_spacing_px), 1)
+    us = np.unique(np.append(np.arange(0, w, step), w - 1))
+    vs = np.unique(np.append(np.arange(0, h, step), h - 1))
+    points += [np.stack([us, np.zeros_like(us)], 1), np.stack([us, np.full_like(us, h - 1)], 1),
+               np.stack([np.zeros_like(vs), vs], 1), np.stack([np.full_like(vs, w - 1), vs], 1)]
+    if config.grid_spacing_px > 0:
+        g = config.grid_spacing_px
+        gu, gv = np.meshgrid(np.arange(g // 2, w, g), np.arange(g // 2, h, g))
+        grid = np.stack([gu.ravel(), gv.ravel()], axis=1)
+        # Only where no edgel is near: a grid point next to an edge would cut across it.
+        near = cv2.dilate(edges.astype(np.uint8), np.ones((2 * cell + 1, 2 * cell + 1), np.uint8))
+        points.append(grid[near[grid[:, 1], grid[:, 0]] == 0])
+    return np.unique(np.concatenate(points).astype(np.float64), axis=0)
+
+
+def triangulate(vertices_px: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """Delaunay triangles of ``vertices_px`` inside a ``(W, H)`` image.
+
+    Returns
+    -------
+    triangles : (T, 3) int32
+        Indices into ``vertices_px``.
+    """
+    w, h = size
+    subdiv = cv2.Subdiv2D((0, 0, w, h))
+    subdiv.insert(vertices_px.astype(np.float32))
+    corners = subdiv.getTriangleList().reshape(-1, 3, 2)
+    inside = np.all((corners[..., 0] >= 0) & (corners[..., 0] <= w - 1) & (corners[..., 1] >= 0)
+                    & (corners[..., 1] <= h - 1), axis=1)
+    corners = np.round(corners[inside]).astype(np.int64)
+    # Vertices sit on integer pixels, so a lookup table maps corners back to vertex indices.
+    lookup = np.full(w * h, -1, np.int64)
+    vertex_px = np.round(vertices_px).astype(np.int64)
+    lookup[vertex_px[:, 1] * w + vertex_px[:, 0]] = np.arange(len(vertices_px))
+    ids = lookup[corners[..., 1] * w + corners[..., 0]]
+    ids = ids[np.all(ids >= 0, axis=1)]
+    area = _signed_area(vertices_px, ids)
+    return ids[np.abs(area) > 1e-9].astype(np.int32)
+
+
+def _signed_area(vertices_px: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    a, b, c = (vertices_px[triangles[:, k]] for k in range(3))
+    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+
+
+def rasterize(vertices_px: np.ndarray, triangles: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """(H, W) int32 triangle index of every pixel (pixels on no triangle take a neighbour's)."""
+    w, h = size
+    image = np.zeros((h, w), np.int32)
+    corners = np.round(vertices_px[triangles]).astype(np.int32)
+    for k, polygon in enumerate(corners):
+        cv2.fillConvexPoly(image, polygon, k + 1)
+    for _ in range(8):
+        missing = image == 0
+        if not missing.any():
+            break
+        grown = cv2.dilate(image.astype(np.float32), np.ones((3, 3), np.uint8)).astype(np.int32)
+        image[missing] = grown[missing]
+    return np.maximum(image - 1, 0)
+
+
+def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
+    """Segment an RGB image into regions that follow its edges (Sec. II-A).
+
+    Parameters
+    ----------
+    rgb : (H, W, 3) uint8
+    config : SegmentationConfig
+
+    Returns
+    -------
+    Segmentation
+    """
+    h, w = rgb.shape[:2]
+    edges = detect_edges(rgb, config)
+    vertices = triangulation_vertices(edges, config)
+    triangles = triangulate(vertices, (w, h))
+    triangle_of_pixel = rasterize(vertices, triangles, (w, h))
+    n_tri = len(triangles)
+
+    colour = colour_embedding(rgb).reshape(-1, 3).astype(np.float64)
+    flat = triangle_of_pixel.ravel()
+    area = np.bincount(flat, minlength=n_tri).astype(np.float64)
+    colour_sum = np.stack([np.bincount(flat, colour[:, k], minlength=n_tri) for k in range(3)], axis=1)
+    # Slivers that own no pixel take the colour under their centroid.
+    empty = area == 0
+    if empty.any():
+        centroid = np.clip(np.round(vertices[triangles[empty]].mean(axis=1)).astype(int), 0, [w - 1, h - 1])
+        colour_sum[empty] = colour.reshape(h, w, 3)[centroid[:, 1], centroid[:, 0]]
+        area[empty] = 1.0
+
+    # Triangle adjacency: sides shared by two triangles, with length and Canny support.
+    sides = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    owner = np.tile(np.arange(n_tri), 3)
+    sides.sort(axis=1)
+    keys = sides[:, 0].astype(np.int64) * len(vertices) + sides[:, 1]
+    order = np.argsort(keys, kind="stable")
+    keys, owner, sides = keys[order], owner[order], sides[order]
+    shared = np.flatnonzero(keys[1:] == keys[:-1])
+    tri_a, tri_b = owner[shared], owner[shared + 1]
+    p, q = vertices[sides[shared, 0]], vertices[sides[shared, 1]]
+    length = np.linalg.norm(q - p, axis=1)
+    on_edge = np.zeros(len(shared))
+    grown_edges = cv2.dilate(edges.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    for t in (0.25, 0.5, 0.75):
+        sample = np.round(p + t * (q - p)).astype(int)
+        on_edge += grown_edges[sample[:, 1], sample[:, 0]]
+    on_edge /= 3.0
+    perimeter = np.bincount(owner, weights=np.linalg.norm(vertices[sides[:, 1]] - vertices[sides[:, 0]], axis=1),
+                            minlength=n_tri)
+
+    region_of_triangle = _merge(area, colour_sum, perimeter, tri_a, tri_b, length, length * on_edge, config)
+    _, region_of_triangle = np.unique(region_of_triangle, return_inverse=True)
+    region_of_triangle = region_of_triangle.astype(np.int32)
+    labels = region_of_triangle[triangle_of_pixel]
+    n_regions = int(region_of_triangle.max()) + 1 if n_tri else 1
+    region_px = np.bincount(labels.ravel(), minlength=n_regions).astype(np.int64)
+    mean = np.stack([np.bincount(labels.ravel(), colour[:, k], minlength=n_regions) for k in range(3)], axis=1)
+    mean /= np.maximum(region_px, 1)[:, None]
+    return Segmentation(labels.astype(np.int32), edges, vertices, triangles, region_of_triangle, mean, region_px)
+
+
+def _merge(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length, config: SegmentationConfig) -> np.ndarray:
+    """Agglomerative merging with a heap (lazy deletion); returns a region root per triangle."""
+    n = len(area)
+    parent = list(range(n))
+    size = area.tolist()
+    csum = colour_sum.tolist()
+    perim = perimeter.tolist()
+    version = [0] * n
+    adjacency: list[dict[int, list[float]]] = [dict() for _ in range(n)]
+    for a, b, l_ab, e_ab in zip(tri_a.tolist(), tri_b.tolist(), length.tolist(), edge_length.tolist()):
+        if a == b:
+            continue
+        entry = adjacency[a].get(b)
+        if entry is None:
+            adjacency[a][b] = adjacency[b][a] = [l_ab, e_ab]
+        else:
+            entry[0] += l_ab
+            entry[1] += e_ab
+    weight = config.edge_weight
+
+    def cost(a: int, b: int, shared: list[float]) -> float:
+        sa, sb = size[a], size[b]
+        ca, cb = csum[a], csum[b]
+        d = ((ca[0] / sa - cb[0] / sb) ** 2 + (ca[1] / sa - cb[1] / sb) ** 2 + (ca[2] / sa - cb[2] / sb) ** 2) ** 0.5
+        ratio = shared[0] / max(min(perim[a], perim[b]), 1e-9)
+        return (d + weight * shared[1] / max(shared[0], 1e-9)) / max(ratio, 1e-6) ** 0.5
+
+    heap = [(cost(a, b, s), a, b, 0, 0) for a in range(n) for b, s in adjacency[a].items() if a < b]
+    heapq.heapify(heap)
+
+    def union(a: int, b: int) -> None:
+        # Merge the smaller adjacency into the larger; the survivor keeps its index.
+        if len(adjacency[a]) < len(adjacency[b]):
+            a, b = b, a
+        parent[b] = a
+        shared = adjacency[a].pop(b)
+        adjacency[b].pop(a)
+        size[a] += size[b]
+        csum[a] = [csum[a][k] + csum[b][k] for k in range(3)]
+        perim[a] = perim[a] + perim[b] - 2 * shared[0]
+        for c, s in adjacency[b].items():
+            del adjacency[c][b]
+            entry = adjacency[a].get(c)
+            if entry is None:
+                adjacency[a][c] = adjacency[c][a] = s
+            else:
+                entry[0] += s[0]
+                entry[1] += s[1]
+        adjacency[b] = {}
+        version[a] += 1
+        version[b] += 1
+        for c, s in adjacency[a].items():
+            heapq.heappush(heap, (cost(a, c, s), a, c, version[a], version[c]))
+
+    while heap:
+        value, a, b, va, vb = heapq.heappop(heap)
+        if parent[a] != a or parent[b] != b or version[a] != va or version[b] != vb:
+            continue
+        if value > config.merge_threshold:
+            break
+        union(a, b)
+
+    # Small leftovers join their cheapest neighbour.
+    roots = [r for r in range(n) if parent[r] == r]
+    for r in sorted(roots, key=lambda r: size[r]):
+        if parent[r] != r or size[r] >= config.min_region_px or not adjacency[r]:
+            continue
+        best = min(adjacency[r].items(), key=lambda item: cost(r, item[0], item[1]))[0]
+        union(best, r)
+
+    def find(x: int) -> int:
+        root = x
+        while parent[root] != root:
+            root = parent[root]
+        while parent[x] != root:
+            parent[x], x = root, parent[x]
+        return root
+
+    return np.array([find(t) for t in range(n)], np.int64)

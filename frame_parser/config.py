@@ -117,11 +117,91 @@ class PlanesConfig:
 
 
 @dataclass(frozen=True)
+class ManhattanConfig:
+    """Sec. II-C: floor, gravity, the dominant rectilinear orientation, the backdrop."""
+
+    floor_max_tilt_deg: float = 40.0
+    """The floor's normal lies within this of the image's up direction (-y), degrees."""
+    floor_min_fraction: float = 0.02
+    """Fewest floor pixels, as a fraction of the image."""
+    floor_below_fraction: float = 0.9
+    """Share of all 3D points that must lie on or above a floor candidate."""
+    floor_below_tolerance_m: float = 0.08
+    """Points this far under the floor still count as on it (noise), m."""
+    min_camera_height_m: float = 0.3
+    """A floor candidate nearer the camera than this is a table top, m."""
+    wall_max_tilt_deg: float = 10.0
+    """A candidate wall's normal is within this of horizontal, degrees."""
+    wall_min_fraction: float = 0.01
+    """Fewest pixels of a candidate wall, as a fraction of the image."""
+    align_deg: float = 8.0
+    """A plane supports a rotation when its normal is within this of one of its axes, degrees."""
+    refine_rotation: bool = True
+    """Refine the chosen rotation on every aligned plane (least squares; not in the paper)."""
+    ceiling_min_fraction: float = 0.01
+    """Fewest pixels of a ceiling plane, as a fraction of the image."""
+
+
+@dataclass(frozen=True)
+class WallsConfig:
+    """Sec. II-D: which aligned planes are walls, and their contiguous segments."""
+
+    min_height_m: float = 0.8
+    """Vertical extent of a wall's points, m (tall cabinets and partitions pass; desks do not)."""
+    min_top_m: float = 1.2
+    """A wall's points reach at least this high above the floor, m."""
+    min_width_m: float = 0.25
+    """Horizontal extent of a wall's points, m."""
+    merge_offset_m: float = 0.06
+    """Aligned planes of one axis and side closer than this are one wall, m."""
+    bin_m: float = 0.05
+    """Histogram bin along a wall for finding its segments, m."""
+    min_bin_points: int = 4
+    """Points that make a bin occupied."""
+    max_gap_m: float = 0.15
+    """Gaps up to this close within a segment, m."""
+    min_segment_m: float = 0.15
+    """Shorter segments are dropped, m."""
+
+
+@dataclass(frozen=True)
+class IntervalsConfig:
+    """Sec. II-E: end points of the horizontal field of view's intervals."""
+
+    min_width_deg: float = 0.3
+    """End points closer than this are one, degrees (the DP merges neighbours anyway)."""
+
+
+@dataclass(frozen=True)
+class LayoutConfig:
+    """Sec. II-F: per-pixel best wall, interval costs, dynamic programming."""
+
+    discontinuity_penalty: float = 0.03
+    """Transition cost between neighbouring intervals whose walls do not meet (the paper's 0.03)."""
+    meet_tolerance_m: float = 0.1
+    """Two walls meet at a junction when their ranges there differ by less than this, m ..."""
+    meet_tolerance_rel: float = 0.03
+    """... or by less than this fraction of the range."""
+    pixel_band_sigmas: float = 4.0
+    """A pixel agrees with a wall when its disparity is within this many noise sigmas, ..."""
+    pixel_normal_deg: float = 25.0
+    """... and, if it lies on a fitted plane, that plane's normal is within this of the wall's, degrees."""
+    pixel_stride: int = 2
+    """Cost evaluation uses every n-th pixel in both directions (speed)."""
+    default_ceiling_height_m: float = 2.5
+    """Ceiling assumed for the 2.5D model when none was seen (raised to the highest wall point), m."""
+
+
+@dataclass(frozen=True)
 class ParserConfig:
     """Every setting of the per-frame parser; one setting serves every frame, as in the paper."""
 
     segmentation: SegmentationConfig = field(default_factory=SegmentationConfig)
     planes: PlanesConfig = field(default_factory=PlanesConfig)
+    manhattan: ManhattanConfig = field(default_factory=ManhattanConfig)
+    walls: WallsConfig = field(default_factory=WallsConfig)
+    intervals: IntervalsConfig = field(default_factory=IntervalsConfig)
+    layout: LayoutConfig = field(default_factory=LayoutConfig)
 
 
 # --------------------------------------------------------------------------

@@ -1,0 +1,269 @@
+"""Sec. II-F — labelling the intervals with walls by exact dynamic programming.
+
+1. Every pixel gets the wall that best predicts its observed disparity and,
+   where it lies on a fitted plane, its orientation (or none).
+2. The cost f_i(j) of wall j on interval i is the fraction of the pixels
+   inside the quadrilateral bounded by the interval's end points and the floor
+   and ceiling heights on wall j whose best wall is not j, times the interval's
+   angular width over the horizontal field of view. The quadrilateral's image
+   is exactly the set of pixels whose ray has its horizontal angle in the
+   interval and meets wall j between floor and ceiling, which is how it is
+   computed here (per pixel, with cumulative sums along the sorted angles)
+   instead of rasterizing one polygon per (interval, wall).
+3. The transition cost e_i(j, k) is the paper's 0.03 when walls j and k do
+   not meet at the junction (a depth discontinuity), 0 when they do (a corner,
+   or the same wall).
+4. O(l) = sum_i f_i(l_i) + e_i(l_i, l_{i-1}) (eq. 1) is minimized exactly:
+   D[i, j] = min_k f_i(j) + e_i(j, k) + D[i-1, k] (eq. 2), O(n_i n_w^2).
+
+The labelled intervals, with walls standing on the floor up to the ceiling,
+are the 2.5D model; :func:`render_layout` turns it into per-pixel labels and
+depth, walls behind furniture included.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from frame_parser.config import LayoutConfig
+from frame_parser.frame import CameraIntrinsics
+from frame_parser.intervals import Intervals, pixel_angles
+from frame_parser.manhattan import ManhattanFrame
+from frame_parser.planes import PlaneSet
+from frame_parser.walls import WallSet
+
+LABEL_NONE, LABEL_FLOOR, LABEL_CEILING, LABEL_WALL0 = 0, 1, 2, 10
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Result of Sec. II-F.
+
+    Attributes
+    ----------
+    pixel_wall : (H, W) int32
+        Best wall of each pixel, -1 where no wall explains it.
+    costs : (n_i, n_w) float64
+        f_i(j); inf where wall j is not in front of the camera over interval i.
+    labels : (n_i,) int32
+        The optimal wall of each interval.
+    total_cost : float
+        O(l) at the optimum.
+    spans : tuple of (float, float, int)
+        Merged result: (start_rad, end_rad, wall id), neighbours with one wall joined.
+    ceiling_height_m : float
+        Top of the 2.5D model above the floor (observed, or assumed), m.
+    """
+
+    pixel_wall: np.ndarray
+    costs: np.ndarray
+    labels: np.ndarray
+    total_cost: float
+    spans: tuple[tuple[float, float, int], ...]
+    ceiling_height_m: float
+
+
+def model_ceiling(frame: ManhattanFrame, walls: WallSet, config: LayoutConfig) -> float:
+    """The ceiling of the 2.5D model: the observed one, else the assumed height raised to every wall's top."""
+    if frame.ceiling_height_m is not None:
+        return float(frame.ceiling_height_m)
+    tops = [w.z_range_m[1] for w in walls.observed]
+    return float(max([config.default_ceiling_height_m, *tops]))
+
+
+def wall_depths(rays_m: np.ndarray, walls: WallSet) -> np.ndarray:
+    """(n_w, ...) depth t along each ray (z = 1 in the camera frame) to each wall; inf behind."""
+    out = np.empty((len(walls.walls), *rays_m.shape[:-1]))
+    for j, wall in enumerate(walls.walls):
+        along = rays_m[..., wall.axis]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = wall.position_m / along
+        out[j] = np.where(t > 1e-6, t, np.inf)
+    return out
+
+
+def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, planes: PlaneSet, frame: ManhattanFrame,
+                        walls: WallSet, config: LayoutConfig, band: float) -> np.ndarray:
+    """(H, W) int32: the wall that best explains each pixel's disparity and orientation, -1 if none."""
+    t = wall_depths(rays_m, walls)  # (n_w, H, W)
+    valid = depth_m > 0
+    observed = np.where(valid, 1.0 / np.where(valid, depth_m, 1.0), 0.0)
+    with np.errstate(divide="ignore"):
+        predicted = 1.0 / t
+    residual = np.abs(predicted - observed[None])
+    residual[:, ~valid] = np.inf
+    # Orientation: a pixel on a fitted plane agrees only with walls of that plane's orientation.
+    cos_limit = np.cos(np.radians(config.pixel_normal_deg))
+    if planes.planes:
+        plane_normals_m = np.array([p.normal_c for p in planes.planes]) @ frame.camera_from_manhattan
+        for j, wall in enumerate(walls.walls):
+            agrees = np.append(plane_normals_m @ wall.normal_m > cos_limit, True)  # index -1: no plane
+            residual[j][~agrees[planes.labels]] = np.inf
+    best = np.argmin(residual, axis=0)
+    best_residual = np.take_along_axis(residual, best[None], axis=0)[0]
+    return np.where(best_residual < band, best, -1).astype(np.int32)
+
+
+def interval_costs(theta: np.ndarray, inside: np.ndarray, agree: np.ndarray, intervals: Intervals,
+                   legal: np.ndarray) -> np.ndarray:
+    """f_i(j) from per-pixel angles and, per wall, which pixels fall in its quadrilaterals.
+
+    Parameters
+    ----------
+    theta : (N,) float64
+        Horizontal angle of each (sampled) pixel.
+    inside : (n_w, N) bool
+        The pixel's ray meets wall j between floor and ceiling.
+    agree : (n_w, N) bool
+        The pixel's best wall is j.
+    intervals : Intervals
+    legal : (n_i, n_w) bool
+        Wall j lies in front of the camera over the whole of interval i.
+    """
+    order = np.argsort(theta, kind="stable")
+    theta_sorted = theta[order]
+    cuts = np.searchsorted(theta_sorted, intervals.edges_rad, side="left")
+    cuts[-1] = len(theta_sorted)
+    inside_cum = np.concatenate([np.zeros((len(inside), 1)), np.cumsum(inside[:, order], axis=1)], axis=1)
+    agree_cum = np.concatenate([np.zeros((len(inside), 1)), np.cumsum((inside & agree)[:, order], axis=1)], axis=1)
+    n_in = (inside_cum[:, cuts[1:]] - inside_cum[:, cuts[:-1]]).T  # (n_i, n_w)
+    n_agree = (agree_cum[:, cuts[1:]] - agree_cum[:, cuts[:-1]]).T
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mismatch = np.where(n_in > 0, 1.0 - n_agree / n_in, 1.0)
+    width = np.diff(intervals.edges_rad) / (intervals.fov_rad[1] - intervals.fov_rad[0])
+    return np.where(legal, mismatch * width[:, None], np.inf)
+
+
+def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig) -> np.ndarray:
+    """(n_i, n_w, n_w) e_i(j, k): 0 where walls j and k meet at the junction before interval i."""
+    n_i, n_w = intervals.n_intervals, len(walls.walls)
+    directions = intervals.direction(intervals.edges_rad[:-1])  # junction angles, (n_i, 2)
+    ranges = np.empty((n_i, n_w))
+    for j, wall in enumerate(walls.walls):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = wall.position_m / directions[:, wall.axis]
+        ranges[:, j] = np.where(t > 1e-6, t, np.inf)
+    finite = np.isfinite(ranges[:, :, None]) & np.isfinite(ranges[:, None, :])
+    with np.errstate(invalid="ignore"):
+        gap = np.where(finite, np.abs(ranges[:, :, None] - ranges[:, None, :]), np.inf)
+    tolerance = np.maximum(config.meet_tolerance_m, config.meet_tolerance_rel * np.minimum(ranges[:, :, None], ranges[:, None, :]))
+    meet = gap < tolerance
+    meet |= np.eye(n_w, dtype=bool)[None]
+    return np.where(meet, 0.0, config.discontinuity_penalty)
+
+
+def solve_chain(costs: np.ndarray, transitions: np.ndarray) -> tuple[np.ndarray, float]:
+    """Exact minimum of eq. (1) by the recursion of eq. (2).
+
+    Parameters
+    ----------
+    costs : (n_i, n_w) float64
+        f_i(j), inf for illegal labels.
+    transitions : (n_i, n_w, n_w) float64
+        e_i(j, k): cost of label j on interval i after label k on interval i - 1 (row 0 unused).
+
+    Returns
+    -------
+    labels : (n_i,) int32
+    total : float
+    """
+    n_i, n_w = costs.shape
+    cumulative = costs[0].copy()
+    back = np.zeros((n_i, n_w), np.int64)
+    for i in range(1, n_i):
+        candidates = transitions[i] + cumulative[None, :]  # [j, k]
+        back[i] = np.argmin(candidates, axis=1)
+        cumulative = costs[i] + candidates[np.arange(n_w), back[i]]
+    labels = np.zeros(n_i, np.int64)
+    labels[-1] = int(np.argmin(cumulative))
+    total = float(cumulative[labels[-1]])
+    for i in range(n_i - 1, 0, -1):
+        labels[i - 1] = back[i, labels[i]]
+    return labels.astype(np.int32), total
+
+
+def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet, frame: ManhattanFrame,
+                   walls: WallSet, intervals: Intervals, config: LayoutConfig, disparity_noise: float) -> Layout:
+    """Per-pixel best walls, interval costs and the optimal labelling (Sec. II-F).
+
+    ``disparity_noise`` is the sensor's disparity standard deviation, 1/m; a
+    pixel agrees with a wall within ``pixel_band_sigmas`` of it (never tighter
+    than the plane fitting's own band).
+    """
+    rotation = frame.camera_from_manhattan
+    x_n, y_n = intrinsics.normalized_grid()
+    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=-1) @ rotation
+    band = max(config.pixel_band_sigmas * disparity_noise, planes.disparity_band)
+    pixel_wall = best_wall_per_pixel(depth_m, rays_m, planes, frame, walls, config, band)
+    ceiling = model_ceiling(frame, walls, config)
+    stride = max(config.pixel_stride, 1)
+    sampled_rays = rays_m[::stride, ::stride].reshape(-1, 3)
+    theta = pixel_angles(intrinsics, rotation, intervals.forward_m, intervals.right_m)[::stride, ::stride].ravel()
+    t = wall_depths(sampled_rays, walls)  # (n_w, N)
+    height = frame.camera_height_m + t * sampled_rays[:, 2][None]
+    inside = np.isfinite(t) & (height >= 0.0) & (height <= ceiling)
+    agree = pixel_wall[::stride, ::stride].ravel()[None] == np.arange(len(walls.walls))[:, None]
+    # A wall is a legal label on an interval only if it is in front of the camera at both end points.
+    ends = intervals.direction(intervals.edges_rad)  # (n_i + 1, 2)
+    in_front = np.stack([wall.position_m / np.where(np.abs(ends[:, wall.axis]) > 1e-12, ends[:, wall.axis], 1e-12) > 0
+                         for wall in walls.walls], axis=1)
+    legal = in_front[:-1] & in_front[1:]
+    costs = interval_costs(theta, inside, agree, intervals, legal)
+    transitions = transition_costs(intervals, walls, config)
+    labels, total = solve_chain(costs, transitions)
+    spans = []
+    for i, label in enumerate(labels):
+        start, end = float(intervals.edges_rad[i]), float(intervals.edges_rad[i + 1])
+        if spans and spans[-1][2] == label:
+            spans[-1] = (spans[-1][0], end, int(label))
+        else:
+            spans.append((start, end, int(label)))
+    return Layout(pixel_wall, costs, labels, total, tuple(spans), ceiling)
+
+
+def render_layout(intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: WallSet, intervals: Intervals,
+                  layout: Layout) -> tuple[np.ndarray, np.ndarray]:
+    """The 2.5D model rendered into the image.
+
+    Returns
+    -------
+    labels : (H, W) uint16
+        0 nothing, 1 floor, 2 ceiling, 10 + wall id.
+    depth_m : (H, W) float32
+        Depth of the model, 0 where the ray meets nothing.
+    """
+    h, w = intrinsics.height, intrinsics.width
+    labels = np.zeros((h, w), np.uint16)
+    depth = np.zeros((h, w), np.float32)
+    if not layout.spans:
+        return labels, depth
+    rotation = frame.camera_from_manhattan
+    x_n, y_n = intrinsics.normalized_grid()
+    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=-1) @ rotation
+    theta = pixel_angles(intrinsics, rotation, intervals.forward_m, intervals.right_m)
+    starts = np.array([s[0] for s in layout.spans])
+    span = np.clip(np.searchsorted(starts, theta, side="right") - 1, 0, len(starts) - 1)
+    wall_of_pixel = np.array([s[2] for s in layout.spans])[span]
+    t_wall = np.full((h, w), np.inf)
+    for j, wall in enumerate(walls.walls):
+        mask = wall_of_pixel == j
+        if mask.any():
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = wall.position_m / rays_m[..., wall.axis][mask]
+            t_wall[mask] = np.where(t > 1e-6, t, np.inf)
+    height = frame.camera_height_m + t_wall * rays_m[..., 2]
+    on_wall = np.isfinite(t_wall) & (height >= 0.0) & (height <= layout.ceiling_height_m)
+    labels[on_wall] = (10 + wall_of_pixel[on_wall]).astype(np.uint16)
+    depth[on_wall] = t_wall[on_wall]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_floor = -frame.camera_height_m / rays_m[..., 2]
+        t_ceiling = (layout.ceiling_height_m - frame.camera_height_m) / rays_m[..., 2]
+    floor = ~on_wall & (rays_m[..., 2] < 0) & (t_floor > 0) & (t_floor < t_wall)
+    ceiling = ~on_wall & (rays_m[..., 2] > 0) & (t_ceiling > 0) & (t_ceiling < t_wall)
+    labels[floor] = LABEL_FLOOR
+    depth[floor] = t_floor[floor]
+    labels[ceiling] = LABEL_CEILING
+    depth[ceiling] = t_ceiling[ceiling]
+    return labels, depth

@@ -1,0 +1,194 @@
+"""Sec. II-C — the floor, gravity and the dominant rectilinear structure.
+
+The image's vertical axis is assumed roughly along gravity. The floor is a
+large plane near the bottom of the image whose normal is roughly the image's
+up direction and under which (almost) no other point lies; its normal is the
+up direction, against gravity. Every extended plane perpendicular to gravity
+is a candidate wall and defines a rotation ``camera_from_manhattan`` =
+[x y z] with z up, x along the wall's normal and y = z x x; the rotation that
+the most other planes align with wins. Finally four *backdrop* walls, an
+axis-aligned box around every measured point, give every pixel a default
+explanation.
+
+Frames: the Manhattan frame is centred on the camera, z up (against
+gravity), x and y along the walls; ``points_m = camera_from_manhattan.T @ points_c``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from frame_parser.config import ManhattanConfig
+from frame_parser.frame import CameraIntrinsics
+from frame_parser.planes import PlaneSet
+
+AXIS_NONE, AXIS_X, AXIS_Y, AXIS_Z = -1, 0, 1, 2
+
+
+@dataclass(frozen=True)
+class ManhattanFrame:
+    """Result of Sec. II-C.
+
+    Attributes
+    ----------
+    found : bool
+        False when no floor or no wall was recovered; ``reason`` says which.
+    reason : str
+    floor_plane : int
+        Index of the floor in the PlaneSet, -1 if none.
+    up_c : (3,) float64
+        Unit up direction (against gravity), camera frame: the floor's normal.
+    camera_from_manhattan : (3, 3) float64
+        Columns: the Manhattan x, y, z axes in the camera frame.
+    camera_height_m : float
+        Camera above the floor, m.
+    ceiling_plane : int
+        Index of the ceiling plane, -1 if none was seen.
+    ceiling_height_m : float or None
+        Floor to ceiling, m.
+    plane_axis : (P,) int8
+        Per plane: 0 / 1 aligned with Manhattan x / y (a wall orientation), 2 with z (horizontal), -1 none.
+    wall_candidates : tuple of int
+        Plane indices that were tried as the defining wall.
+    backdrop_m : (4,) float64
+        x_min, x_max, y_min, y_max of the box around all points, Manhattan frame, m.
+    """
+
+    found: bool
+    reason: str
+    floor_plane: int
+    up_c: np.ndarray
+    camera_from_manhattan: np.ndarray
+    camera_height_m: float
+    ceiling_plane: int
+    ceiling_height_m: float | None
+    plane_axis: np.ndarray
+    wall_candidates: tuple[int, ...]
+    backdrop_m: np.ndarray
+
+    @property
+    def gravity_c(self) -> np.ndarray:
+        """(3,) unit gravity direction (down), camera frame."""
+        return -self.up_c
+
+
+def _not_found(reason: str, n_planes: int, up_c=None, floor=-1, height=0.0) -> ManhattanFrame:
+    up = np.array([0.0, -1.0, 0.0]) if up_c is None else up_c
+    return ManhattanFrame(False, reason, floor, up, np.eye(3), height, -1, None, np.full(n_planes, AXIS_NONE, np.int8),
+                          (), np.zeros(4))
+
+
+def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet,
+                         config: ManhattanConfig) -> ManhattanFrame:
+    """Floor, gravity, camera_from_manhattan and the backdrop of one frame (Sec. II-C).
+
+    Parameters
+    ----------
+    depth_m : (H, W) float32
+    intrinsics : CameraIntrinsics
+    planes : PlaneSet
+        Extended planes of Sec. II-B.
+    config : ManhattanConfig
+    """
+    n_planes = len(planes.planes)
+    h, w = depth_m.shape
+    points_c = intrinsics.backproject(depth_m)[depth_m > 0]
+    if len(points_c) > 20000:
+        points_c = points_c[:: len(points_c) // 20000 + 1]
+    if n_planes == 0 or len(points_c) == 0:
+        return _not_found("no planes in the frame", n_planes)
+
+    floor = _find_floor(planes, points_c, h, w, config)
+    if floor < 0:
+        return _not_found("no floor: no large, roughly horizontal plane below the other points", n_planes)
+    up = planes.planes[floor].normal_c
+    camera_height = -planes.planes[floor].offset_m
+
+    normals = np.array([p.normal_c for p in planes.planes])
+    sizes = np.array([p.inliers for p in planes.planes], np.float64)
+    sin_wall = np.sin(np.radians(config.wall_max_tilt_deg))
+    candidates = tuple(int(k) for k in np.flatnonzero((np.abs(normals @ up) < sin_wall)
+                                                      & (sizes >= config.wall_min_fraction * h * w)))
+    if not candidates:
+        return _not_found("no wall: no large plane perpendicular to the floor", n_planes, up, floor, camera_height)
+
+    cos_align = np.cos(np.radians(config.align_deg))
+    best, best_score = None, (-1, -1.0)
+    for k in candidates:
+        rotation = rotation_from(up, normals[k])
+        aligned = np.max(np.abs(normals @ rotation), axis=1) > cos_align
+        score = (int(aligned.sum()), float(sizes[aligned].sum()))  # the paper's count; support breaks ties
+        if score > best_score:
+            best, best_score = rotation, score
+    rotation = best
+    if config.refine_rotation:
+        rotation = _refine(rotation, normals, sizes, cos_align)
+    along = normals @ rotation  # (P, 3): components along the Manhattan axes
+    axis = np.argmax(np.abs(along), axis=1)
+    plane_axis = np.where(np.max(np.abs(along), axis=1) > cos_align, axis, AXIS_NONE).astype(np.int8)
+
+    ceiling, ceiling_height = -1, None
+    for k in np.argsort(-sizes):
+        if (plane_axis[k] == AXIS_Z and along[k, 2] < 0 and sizes[k] >= config.ceiling_min_fraction * h * w
+                and -planes.planes[k].offset_m > 0.3):
+            ceiling, ceiling_height = int(k), float(camera_height - planes.planes[k].offset_m)
+            break
+    points_m = points_c @ rotation
+    backdrop = np.array([points_m[:, 0].min(), points_m[:, 0].max(), points_m[:, 1].min(), points_m[:, 1].max()])
+    return ManhattanFrame(True, "", floor, up, rotation, float(camera_height), ceiling, ceiling_height, plane_axis,
+                          candidates, backdrop)
+
+
+def rotation_from(up_c: np.ndarray, wall_normal_c: np.ndarray) -> np.ndarray:
+    """[x y z]: z = up, x = the wall normal made perpendicular to z, y = z x x."""
+    z = up_c / np.linalg.norm(up_c)
+    x = wall_normal_c - (wall_normal_c @ z) * z
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _find_floor(planes: PlaneSet, points_c: np.ndarray, h: int, w: int, config: ManhattanConfig) -> int:
+    """The largest plane that is roughly horizontal, low in the image, and under the points."""
+    image_up = np.array([0.0, -1.0, 0.0])
+    cos_tilt = np.cos(np.radians(config.floor_max_tilt_deg))
+    rows = np.arange(h)[:, None]
+    best, best_size = -1, 0
+    for k, plane in enumerate(planes.planes):
+        if plane.inliers < config.floor_min_fraction * h * w or plane.normal_c @ image_up < cos_tilt:
+            continue
+        if -plane.offset_m < config.min_camera_height_m:
+            continue
+        mask = planes.labels == k
+        mean_row = float((mask * rows).sum() / max(mask.sum(), 1))
+        if mean_row < 0.4 * h:  # near the bottom of the image
+            continue
+        height_above = points_c @ plane.normal_c - plane.offset_m
+        if np.mean(height_above > -config.floor_below_tolerance_m) < config.floor_below_fraction:
+            continue
+        if plane.inliers > best_size:
+            best, best_size = k, plane.inliers
+    return best
+
+
+def _refine(rotation: np.ndarray, normals: np.ndarray, sizes: np.ndarray, cos_align: float) -> np.ndarray:
+    """Least-squares rotation taking each aligned plane's normal to its axis (Kabsch), inlier-weighted."""
+    along = normals @ rotation
+    strength = np.max(np.abs(along), axis=1)
+    keep = strength > cos_align
+    if keep.sum() < 2:
+        return rotation
+    axis = np.argmax(np.abs(along[keep]), axis=1)
+    targets = np.zeros((keep.sum(), 3))
+    targets[np.arange(len(axis)), axis] = np.sign(along[keep][np.arange(len(axis)), axis])
+    weights = sizes[keep]
+    # Find R minimizing sum w |R^T n - t|^2 : maximize trace(R^T (sum w n t^T)).
+    covariance = (normals[keep] * weights[:, None]).T @ targets
+    u, _, vt = np.linalg.svd(covariance)
+    fix = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+    refined = u @ fix @ vt
+    # Planes of a single axis direction leave a rotation about it free: keep the original there.
+    if len(np.unique(axis)) < 2:
+        return rotation
+    return refined

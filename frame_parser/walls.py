@@ -1,0 +1,169 @@
+"""Sec. II-D — candidate walls and wall segments.
+
+A wall is an extended plane whose normal lies along the Manhattan x or y
+axis and whose points have an appropriate horizontal and vertical extent
+(they need not reach floor or ceiling: tall cabinets and office partitions
+count). Walls are infinite planes x = c or y = c in the Manhattan frame;
+their *segments* are the contiguous stretches of the wall actually observed
+(a wall may stop and start, occluded or broken by a doorway). The four
+backdrop walls of Sec. II-C are appended, with no segments.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from frame_parser.config import WallsConfig
+from frame_parser.frame import CameraIntrinsics
+from frame_parser.manhattan import AXIS_X, AXIS_Y, ManhattanFrame
+from frame_parser.planes import PlaneSet
+
+
+@dataclass(frozen=True)
+class Wall:
+    """One wall in the Manhattan frame (camera at the origin, z up).
+
+    Attributes
+    ----------
+    wall_id : int
+        Index in WallSet.walls.
+    axis : int
+        0: the wall's normal is along Manhattan x (the wall is x = position_m); 1: along y.
+    position_m : float
+        Its coordinate along ``axis``, m (Manhattan frame, camera at 0).
+    segments_m : tuple of (float, float)
+        Observed stretches along the other horizontal axis, m, sorted.
+    backdrop : bool
+        One of the four bounding-box walls.
+    planes : tuple of int
+        PlaneSet indices it was made from.
+    z_range_m : (float, float)
+        Heights above the floor its points span, m.
+    points : int
+        Pixels it was made from.
+    """
+
+    wall_id: int
+    axis: int
+    position_m: float
+    segments_m: tuple[tuple[float, float], ...]
+    backdrop: bool
+    planes: tuple[int, ...]
+    z_range_m: tuple[float, float]
+    points: int
+
+    @property
+    def normal_m(self) -> np.ndarray:
+        """(3,) unit normal toward the camera, Manhattan frame."""
+        normal = np.zeros(3)
+        normal[self.axis] = -np.sign(self.position_m) if self.position_m != 0 else 1.0
+        return normal
+
+    @property
+    def offset_m(self) -> float:
+        """d in n . p = d (Manhattan or camera frame: they share the origin), m; negative."""
+        return float(self.normal_m[self.axis] * self.position_m)
+
+    def normal_c(self, camera_from_manhattan: np.ndarray) -> np.ndarray:
+        """(3,) the normal in the camera frame."""
+        return camera_from_manhattan @ self.normal_m
+
+
+@dataclass(frozen=True)
+class WallSet:
+    """Result of Sec. II-D: observed walls first, then the four backdrop walls."""
+
+    walls: tuple[Wall, ...]
+    labels: np.ndarray
+    """(H, W) int32 wall index of each pixel whose plane became a wall, -1 elsewhere."""
+
+    @property
+    def observed(self) -> tuple[Wall, ...]:
+        return tuple(w for w in self.walls if not w.backdrop)
+
+
+def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet, frame: ManhattanFrame,
+               config: WallsConfig) -> WallSet:
+    """Walls and their segments (Sec. II-D), plus the backdrop (Sec. II-C)."""
+    h, w = depth_m.shape
+    labels = np.full((h, w), -1, np.int32)
+    if not frame.found:
+        return WallSet((), labels)
+    points_m = intrinsics.backproject(depth_m) @ frame.camera_from_manhattan  # (H, W, 3)
+    height = frame.camera_height_m
+
+    pieces = []  # (axis, position, plane index, pixel mask)
+    for k, plane in enumerate(planes.planes):
+        axis = int(frame.plane_axis[k])
+        if axis not in (AXIS_X, AXIS_Y):
+            continue
+        mask = planes.labels == k
+        coords = points_m[mask]
+        pieces.append((axis, float(np.median(coords[:, axis])), k, mask, coords))
+    pieces.sort(key=lambda p: -len(p[4]))
+    groups: list[list] = []
+    for piece in pieces:
+        for group in groups:
+            lead = group[0]
+            if lead[0] == piece[0] and np.sign(lead[1]) == np.sign(piece[1]) and abs(lead[1] - piece[1]) < config.merge_offset_m:
+                group.append(piece)
+                break
+        else:
+            groups.append([piece])
+
+    walls = []
+    for group in groups:
+        axis = group[0][0]
+        coords = np.concatenate([p[4] for p in group])
+        z = coords[:, 2] + height
+        z0, z1 = np.percentile(z, [2, 98])
+        run = coords[:, 1 - axis]
+        r0, r1 = np.percentile(run, [1, 99])
+        if z1 - z0 < config.min_height_m or z1 < config.min_top_m or r1 - r0 < config.min_width_m:
+            continue
+        position = float(np.median(coords[:, axis]))
+        segments = wall_segments(run, config)
+        if not segments:
+            continue
+        index = len(walls)
+        for p in group:
+            labels[p[3]] = index
+        walls.append(Wall(index, axis, position, segments, False, tuple(sorted(p[2] for p in group)),
+                          (float(z0), float(z1)), int(len(coords))))
+    x0, x1, y0, y1 = frame.backdrop_m
+    top = frame.ceiling_height_m or height
+    for axis, position in ((AXIS_X, x0), (AXIS_X, x1), (AXIS_Y, y0), (AXIS_Y, y1)):
+        if abs(position) < 1e-3:
+            continue
+        walls.append(Wall(len(walls), axis, float(position), (), True, (), (0.0, float(top)), 0))
+    return WallSet(tuple(walls), labels)
+
+
+def wall_segments(run_m: np.ndarray, config: WallsConfig) -> tuple[tuple[float, float], ...]:
+    """Contiguous stretches of positions along a wall (histogram, small gaps closed)."""
+    if len(run_m) == 0:
+        return ()
+    lo = np.floor(run_m.min() / config.bin_m)
+    bins = (np.floor(run_m / config.bin_m) - lo).astype(np.int64)
+    occupied = np.bincount(bins) >= config.min_bin_points
+    segments = []
+    gap_bins = int(round(config.max_gap_m / config.bin_m))
+    start, last = None, None
+    for b in np.flatnonzero(occupied):
+        if start is None:
+            start = last = b
+        elif b - last - 1 <= gap_bins:
+            last = b
+        else:
+            segments.append((start, last))
+            start = last = b
+    if start is not None:
+        segments.append((start, last))
+    out = []
+    for a, b in segments:
+        s0, s1 = (lo + a) * config.bin_m, (lo + b + 1) * config.bin_m
+        if s1 - s0 >= config.min_segment_m:
+            out.append((float(s0), float(s1)))
+    return tuple(out)

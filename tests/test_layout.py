@@ -1,0 +1,106 @@
+"""Sec. II-C..F: the DP is exact, and the pipeline recovers a rendered room's layout."""
+
+import dataclasses
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from frame_parser.config import ParserConfig
+from frame_parser.frame import CameraIntrinsics, RGBDFrame
+from frame_parser.layout import solve_chain
+from frame_parser.manhattan import rotation_from
+from frame_parser.pipeline import parse_frame
+from mapper.config import Config, SimulationConfig
+from mapper.sources.synthetic.source import SyntheticSource
+from mapper.sources.synthetic.spec import load_building_spec
+
+SPECS = Path(__file__).resolve().parents[1] / "datasets" / "synthetic"
+UP_TOL_DEG = 1.0
+HEIGHT_TOL_M = 0.03
+
+
+def brute_force(costs, transitions):
+    n_i, n_w = costs.shape
+    best = (np.inf, None)
+    for labels in itertools.product(range(n_w), repeat=n_i):
+        total = costs[0, labels[0]] + sum(costs[i, labels[i]] + transitions[i, labels[i], labels[i - 1]]
+                                          for i in range(1, n_i))
+        best = min(best, (total, labels), key=lambda x: x[0])
+    return best
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 5), st.integers(1, 4), st.integers(0, 10_000))
+def test_dynamic_programming_equals_brute_force(n_i, n_w, seed):
+    rng = np.random.default_rng(seed)
+    costs = rng.random((n_i, n_w))
+    costs[rng.random((n_i, n_w)) < 0.15] = np.inf
+    costs[:, 0] = np.where(np.isinf(costs[:, 0]), 0.5, costs[:, 0])  # keep one legal label everywhere
+    transitions = np.where(rng.random((n_i, n_w, n_w)) < 0.5, 0.0, 0.03)
+    transitions[:, np.arange(n_w), np.arange(n_w)] = 0.0
+    labels, total = solve_chain(costs, transitions)
+    expected_total, _ = brute_force(costs, transitions)
+    assert total == pytest.approx(expected_total)
+    recomputed = costs[0, labels[0]] + sum(costs[i, labels[i]] + transitions[i, labels[i], labels[i - 1]]
+                                           for i in range(1, n_i))
+    assert recomputed == pytest.approx(total)
+
+
+def test_rotation_from_is_proper_and_aligned():
+    up = np.array([0.05, -0.99, 0.1])
+    up /= np.linalg.norm(up)
+    wall = np.array([0.9, 0.1, -0.4])
+    rotation = rotation_from(up, wall)
+    np.testing.assert_allclose(rotation.T @ rotation, np.eye(3), atol=1e-12)
+    assert np.linalg.det(rotation) == pytest.approx(1.0)
+    np.testing.assert_allclose(rotation[:, 2], up)
+
+
+@pytest.fixture(scope="module")
+def parsed_views():
+    spec = load_building_spec(SPECS / "two_rooms.toml")
+    config = dataclasses.replace(Config(), simulation=dataclasses.replace(SimulationConfig(), frames=4,
+                                                                          views="random"))
+    source = SyntheticSource(spec, config, 7, "two_rooms")
+    return source, [parse_frame(source[i], config.parser, config.sensor) for i in range(len(source))]
+
+
+def test_gravity_and_camera_height_of_rendered_views(parsed_views):
+    source, parses = parsed_views
+    for index, parse in enumerate(parses):
+        assert parse.ok, parse.reason
+        pose = source.ground_truth_pose(index)
+        up_truth = pose[:3, :3].T @ np.array([0.0, 0.0, 1.0])
+        angle = np.degrees(np.arccos(np.clip(parse.manhattan.up_c @ up_truth, -1, 1)))
+        assert angle < UP_TOL_DEG
+        assert abs(parse.manhattan.camera_height_m - pose[2, 3]) < HEIGHT_TOL_M
+        rotation = parse.manhattan.camera_from_manhattan
+        np.testing.assert_allclose(rotation.T @ rotation, np.eye(3), atol=1e-9)
+
+
+def test_layout_covers_the_image_and_timings_are_recorded(parsed_views):
+    _, parses = parsed_views
+    for parse in parses:
+        labels = parse.layout_labels
+        assert labels.dtype == np.uint16 and labels.shape == (480, 640)
+        assert (labels > 0).mean() > 0.99  # every ray meets the 2.5D model
+        walls = np.unique(labels[labels >= 10]) - 10
+        assert set(walls.tolist()) <= set(range(len(parse.walls.walls)))
+        assert np.all(parse.layout_depth_m[labels > 0] > 0)
+        assert set(parse.timings_ms) >= {"segmentation", "planes", "manhattan", "walls", "intervals", "layout", "total"}
+        edges = parse.intervals.edges_rad
+        assert np.all(np.diff(edges) > 0)
+        spans = parse.layout.spans
+        assert spans[0][0] == pytest.approx(edges[0]) and spans[-1][1] == pytest.approx(edges[-1])
+
+
+def test_a_frame_without_depth_is_a_result_not_a_crash():
+    k = CameraIntrinsics(100.0, 100.0, 79.5, 59.5, 160, 120)
+    frame = RGBDFrame(np.full((120, 160, 3), 90, np.uint8), np.zeros((120, 160), np.float32), k)
+    parse = parse_frame(frame, ParserConfig())
+    assert not parse.ok and "no planes" in parse.reason
+    assert np.all(parse.layout_labels == 0)

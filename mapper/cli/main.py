@@ -15,6 +15,7 @@ import sys
 SUBCOMMANDS = {
     "demo": ("mapper.cli.demo", "run the main job on the embedded synthetic building"),
     "simulate": ("mapper.cli.simulate", "render a synthetic building into a TUM-format folder with ground truth"),
+    "parse": ("mapper.cli.parse", "parse every frame with Taylor & Cowley's method: walls, intervals, 2.5D layout"),
     "info": ("mapper.cli.info", "describe a recording: frames, resolution, intrinsics, depth scale, ground truth"),
 }
 

@@ -8,48 +8,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-_LABEL_COLOURS = {0: (0, 0, 0), 1: (60, 90, 200), 2: (200, 200, 200), 3: (150, 150, 60)}
+from frame_parser.render import caption, colourize_depth, colourize_labels, grid
 
-
-def colourize_depth(depth_m: np.ndarray, max_m: float = 6.0) -> np.ndarray:
-    """(H, W) metres -> (H, W, 3) uint8 RGB (turbo), black where depth is 0."""
-    scaled = np.clip(depth_m / max_m * 255.0, 0, 255).astype(np.uint8)
-    rgb = cv2.cvtColor(cv2.applyColorMap(scaled, cv2.COLORMAP_TURBO), cv2.COLOR_BGR2RGB)
-    rgb[depth_m <= 0] = 0
-    return rgb
-
-
-def colourize_labels(labels: np.ndarray) -> np.ndarray:
-    """(H, W) structural labels -> (H, W, 3) uint8 RGB; walls get distinct hues."""
-    out = np.zeros((*labels.shape, 3), np.uint8)
-    for value in np.unique(labels):
-        if value in _LABEL_COLOURS:
-            colour = _LABEL_COLOURS[int(value)]
-        else:
-            hue = int((int(value) - 10) * 47 % 180)
-            colour = cv2.cvtColor(np.uint8([[[hue, 200, 230]]]), cv2.COLOR_HSV2RGB)[0, 0]
-        out[labels == value] = colour
-    return out
-
-
-def caption(image: np.ndarray, text: str) -> np.ndarray:
-    """A copy of ``image`` with ``text`` in its top-left corner."""
-    out = image.copy()
-    cv2.rectangle(out, (0, 0), (9 * len(text) + 10, 22), (0, 0, 0), -1)
-    cv2.putText(out, text, (5, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
-    return out
-
-
-def grid(tiles: list[list[np.ndarray]], scale: float = 0.5) -> np.ndarray:
-    """Rows of equally sized RGB tiles, resized by ``scale``, into one image."""
-    rows = []
-    for row in tiles:
-        resized = [cv2.resize(t, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) for t in row]
-        rows.append(np.concatenate(resized, axis=1))
-    width = max(r.shape[1] for r in rows)
-    rows = [np.pad(r, ((0, 0), (0, width - r.shape[1]), (0, 0))) for r in rows]
-    return np.concatenate(rows, axis=0)
-
+__all__ = ["caption", "colourize_depth", "colourize_labels", "draw_plan", "grid"]
 
 def draw_plan(plan: dict, trajectory_xy: np.ndarray | None = None, px_per_m: float = 60.0,
               margin_m: float = 0.6) -> np.ndarray:

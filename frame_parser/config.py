@@ -154,6 +154,12 @@ class WallsConfig:
     """Horizontal extent of a wall's points, m."""
     merge_offset_m: float = 0.06
     """Aligned planes of one axis and side closer than this are one wall, m."""
+    max_free_top_fraction: float = 0.5
+    """A plane that we see over is furniture: reject it when, in more than this share of its
+    image columns, the pixels just above its top edge lie behind it (not in the paper, which
+    counts tall cabinets and partitions as walls; 1 disables)."""
+    free_top_margin_m: float = 0.15
+    """How far behind the plane a pixel above it must lie to count as seen over it, m."""
     bin_m: float = 0.05
     """Histogram bin along a wall for finding its segments, m."""
     min_bin_points: int = 4
@@ -176,6 +182,14 @@ class IntervalsConfig:
 class LayoutConfig:
     """Sec. II-F: per-pixel best wall, interval costs, dynamic programming."""
 
+    cost: str = "occlusion"
+    """'paper': f_i(j) counts every pixel whose best wall is not j. 'occlusion' (ours): a pixel
+    seen in front of wall j counts only ``front_weight`` (clutter may hide a wall), one seen
+    behind it counts fully (no one sees through a wall), one without depth ``missing_weight``."""
+    front_weight: float = 0.3
+    """Weight of a pixel observed in front of the wall, 'occlusion' cost."""
+    missing_weight: float = 0.5
+    """Weight of a pixel without depth, 'occlusion' cost."""
     discontinuity_penalty: float = 0.03
     """Transition cost between neighbouring intervals whose walls do not meet (the paper's 0.03)."""
     meet_tolerance_m: float = 0.1
@@ -188,8 +202,9 @@ class LayoutConfig:
     """... and, if it lies on a fitted plane, that plane's normal is within this of the wall's, degrees."""
     pixel_stride: int = 2
     """Cost evaluation uses every n-th pixel in both directions (speed)."""
-    default_ceiling_height_m: float = 2.5
-    """Ceiling assumed for the 2.5D model when none was seen (raised to the highest wall point), m."""
+    default_ceiling_height_m: float = 0.0
+    """Ceiling assumed for the 2.5D model when none was seen (raised to the highest wall point), m;
+    0 = none: walls rise out of the image."""
 
 
 @dataclass(frozen=True)

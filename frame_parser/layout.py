@@ -54,7 +54,7 @@ class Layout:
     spans : tuple of (float, float, int)
         Merged result: (start_rad, end_rad, wall id), neighbours with one wall joined.
     ceiling_height_m : float
-        Top of the 2.5D model above the floor (observed, or assumed), m.
+        Top of the 2.5D model above the floor (observed, assumed, or inf), m.
     """
 
     pixel_wall: np.ndarray
@@ -66,9 +66,17 @@ class Layout:
 
 
 def model_ceiling(frame: ManhattanFrame, walls: WallSet, config: LayoutConfig) -> float:
-    """The ceiling of the 2.5D model: the observed one, else the assumed height raised to every wall's top."""
+    """The ceiling of the 2.5D model above the floor, m.
+
+    The observed ceiling when a ceiling plane was found; otherwise the assumed
+    ``default_ceiling_height_m`` raised to every wall's top, or, when that is
+    0 (the default), no ceiling at all: walls rise out of the image, since a
+    guessed ceiling would cut real walls short.
+    """
     if frame.ceiling_height_m is not None:
         return float(frame.ceiling_height_m)
+    if config.default_ceiling_height_m <= 0:
+        return float("inf")
     tops = [w.z_range_m[1] for w in walls.observed]
     return float(max([config.default_ceiling_height_m, *tops]))
 
@@ -106,9 +114,9 @@ def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, planes: PlaneSe
     return np.where(best_residual < band, best, -1).astype(np.int32)
 
 
-def interval_costs(theta: np.ndarray, inside: np.ndarray, agree: np.ndarray, intervals: Intervals,
+def interval_costs(theta: np.ndarray, inside: np.ndarray, penalty: np.ndarray, intervals: Intervals,
                    legal: np.ndarray) -> np.ndarray:
-    """f_i(j) from per-pixel angles and, per wall, which pixels fall in its quadrilaterals.
+    """f_i(j) from per-pixel angles and, per wall, the pixels of its quadrilaterals.
 
     Parameters
     ----------
@@ -116,8 +124,9 @@ def interval_costs(theta: np.ndarray, inside: np.ndarray, agree: np.ndarray, int
         Horizontal angle of each (sampled) pixel.
     inside : (n_w, N) bool
         The pixel's ray meets wall j between floor and ceiling.
-    agree : (n_w, N) bool
-        The pixel's best wall is j.
+    penalty : (n_w, N) float64
+        How much the pixel speaks against wall j: 0 if j is its best wall, else 1 (the paper),
+        or the occlusion-aware weights.
     intervals : Intervals
     legal : (n_i, n_w) bool
         Wall j lies in front of the camera over the whole of interval i.
@@ -126,14 +135,33 @@ def interval_costs(theta: np.ndarray, inside: np.ndarray, agree: np.ndarray, int
     theta_sorted = theta[order]
     cuts = np.searchsorted(theta_sorted, intervals.edges_rad, side="left")
     cuts[-1] = len(theta_sorted)
-    inside_cum = np.concatenate([np.zeros((len(inside), 1)), np.cumsum(inside[:, order], axis=1)], axis=1)
-    agree_cum = np.concatenate([np.zeros((len(inside), 1)), np.cumsum((inside & agree)[:, order], axis=1)], axis=1)
+    zeros = np.zeros((len(inside), 1))
+    inside_cum = np.concatenate([zeros, np.cumsum(inside[:, order], axis=1)], axis=1)
+    penalty_cum = np.concatenate([zeros, np.cumsum(np.where(inside, penalty, 0.0)[:, order], axis=1)], axis=1)
     n_in = (inside_cum[:, cuts[1:]] - inside_cum[:, cuts[:-1]]).T  # (n_i, n_w)
-    n_agree = (agree_cum[:, cuts[1:]] - agree_cum[:, cuts[:-1]]).T
+    against = (penalty_cum[:, cuts[1:]] - penalty_cum[:, cuts[:-1]]).T
     with np.errstate(invalid="ignore", divide="ignore"):
-        mismatch = np.where(n_in > 0, 1.0 - n_agree / n_in, 1.0)
+        mismatch = np.where(n_in > 0, against / n_in, 1.0)
     width = np.diff(intervals.edges_rad) / (intervals.fov_rad[1] - intervals.fov_rad[0])
     return np.where(legal, mismatch * width[:, None], np.inf)
+
+
+def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndarray, band: float,
+                    config: LayoutConfig) -> np.ndarray:
+    """(n_w, N) how much each sampled pixel speaks against each wall (see ``LayoutConfig.cost``)."""
+    n_w = len(t)
+    agree = best[None] == np.arange(n_w)[:, None]
+    if config.cost == "paper":
+        return np.where(agree, 0.0, 1.0)
+    if config.cost != "occlusion":
+        raise ValueError(f"layout.cost must be 'paper' or 'occlusion', got {config.cost!r}")
+    with np.errstate(divide="ignore"):
+        predicted = 1.0 / t
+    has_depth = observed_disparity > 0
+    in_front = observed_disparity[None] > predicted + band  # nearer than the wall: an occluder
+    penalty = np.where(in_front, config.front_weight, 1.0)
+    penalty = np.where(has_depth[None], penalty, config.missing_weight)
+    return np.where(agree, 0.0, penalty)
 
 
 def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig) -> np.ndarray:
@@ -204,13 +232,15 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     t = wall_depths(sampled_rays, walls)  # (n_w, N)
     height = frame.camera_height_m + t * sampled_rays[:, 2][None]
     inside = np.isfinite(t) & (height >= 0.0) & (height <= ceiling)
-    agree = pixel_wall[::stride, ::stride].ravel()[None] == np.arange(len(walls.walls))[:, None]
+    sampled_depth = depth_m[::stride, ::stride].ravel().astype(np.float64)
+    observed = np.where(sampled_depth > 0, 1.0 / np.where(sampled_depth > 0, sampled_depth, 1.0), 0.0)
+    penalty = pixel_penalties(pixel_wall[::stride, ::stride].ravel(), observed, t, band, config)
     # A wall is a legal label on an interval only if it is in front of the camera at both end points.
     ends = intervals.direction(intervals.edges_rad)  # (n_i + 1, 2)
     in_front = np.stack([wall.position_m / np.where(np.abs(ends[:, wall.axis]) > 1e-12, ends[:, wall.axis], 1e-12) > 0
                          for wall in walls.walls], axis=1)
     legal = in_front[:-1] & in_front[1:]
-    costs = interval_costs(theta, inside, agree, intervals, legal)
+    costs = interval_costs(theta, inside, penalty, intervals, legal)
     transitions = transition_costs(intervals, walls, config)
     labels, total = solve_chain(costs, transitions)
     spans = []

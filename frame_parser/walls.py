@@ -124,12 +124,14 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         if z1 - z0 < config.min_height_m or z1 < config.min_top_m or r1 - r0 < config.min_width_m:
             continue
         position = float(np.median(coords[:, axis]))
+        mask = np.logical_or.reduce([p[3] for p in group])
+        if free_top_fraction(mask, depth_m, points_m, axis, position, config) > config.max_free_top_fraction:
+            continue
         segments = wall_segments(run, config)
         if not segments:
             continue
         index = len(walls)
-        for p in group:
-            labels[p[3]] = index
+        labels[mask] = index
         walls.append(Wall(index, axis, position, segments, False, tuple(sorted(p[2] for p in group)),
                           (float(z0), float(z1)), int(len(coords))))
     x0, x1, y0, y1 = frame.backdrop_m
@@ -167,3 +169,36 @@ def wall_segments(run_m: np.ndarray, config: WallsConfig) -> tuple[tuple[float, 
         if s1 - s0 >= config.min_segment_m:
             out.append((float(s0), float(s1)))
     return tuple(out)
+
+
+def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_m: np.ndarray, axis: int, position: float,
+                      config: WallsConfig, band_px: tuple[int, int] = (3, 10)) -> float:
+    """Share of a plane's image columns in which we see over its top edge.
+
+    In each column the plane occupies, the pixels 3 to 10 rows above its
+    topmost pixel are examined; the column is *free* when most of them have
+    depth and lie more than ``free_top_margin_m`` behind the plane. Columns
+    whose plane pixels reach the top of the image are bounded by the image,
+    not free. A wall meets the ceiling (nearer than the wall there) or leaves
+    the image; a cabinet, a partition or a person leaves the wall behind it in
+    view.
+    """
+    h, w = mask.shape
+    columns = np.flatnonzero(mask.any(axis=0))
+    if len(columns) == 0:
+        return 0.0
+    top = np.argmax(mask[:, columns], axis=0)
+    near, far = band_px
+    examined = top >= far
+    if not examined.any():
+        return 0.0
+    cols = columns[examined]
+    rows = top[examined][None, :] - np.arange(near, far + 1)[:, None]  # (band, C)
+    depth = depth_m[rows, cols[None, :]]
+    # Depth of the plane itself along those rays: (distance to the plane) scaled per ray.
+    along = points_m[rows, cols[None, :], axis] / np.where(depth > 0, depth, 1.0)  # ray component per unit depth
+    with np.errstate(divide="ignore", invalid="ignore"):
+        plane_depth = position / along
+    behind = (depth > 0) & (depth > plane_depth + config.free_top_margin_m) & (plane_depth > 0)
+    free = behind.mean(axis=0) > 0.5
+    return float(free.sum() / len(columns))

@@ -78,6 +78,8 @@ class SimulationConfig:
     """Range of camera tilt, degrees (negative looks down)."""
     roll_deg: float = 4.0
     """Amplitude of camera roll, degrees."""
+    min_view_depth_m: float = 2.5
+    """Random views look into the room: at least this much free floor straight ahead, m."""
     noise: bool = True
     """Apply the sensor model (noise, quantization, dropout) to the rendered depth."""
     image_noise: float = 2.0

@@ -125,3 +125,37 @@ def test_info_check_counts_skipped_frames_at_the_end(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "checked      4 frames read, 1 skipped" in result.stdout
     assert "skipping frame 000003" in result.stderr and "zero-byte" in result.stderr
+
+
+def test_parse_and_eval_frames_end_to_end(tmp_path):
+    sim, out = tmp_path / "sim", tmp_path / "parsed"
+    assert floorplan("simulate", SPECS / "two_rooms.toml", "--out", sim, "--frames", 3, "--views", "random",
+                     "--workers", 1).returncode == 0
+    result = floorplan("parse", sim, "--out", out, "--every", 2)
+    assert result.returncode == 0, result.stderr
+    assert "2 frames parsed" in result.stdout or "of 2 frames" in result.stdout
+    for name in ("parse.json", "layout.png", "layout_depth.png", "stages.png"):
+        assert (out / "frames" / "000002" / name).is_file()
+    parse = json.loads((out / "frames" / "000000" / "parse.json").read_text())
+    assert parse["schema"] == "frame_parse/1" and parse["image_size"] == [640, 480]
+    assert len(parse["camera_from_manhattan"]) == 3 and parse["walls"] and parse["intervals"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["frames"] == 2 and "total" in summary["median_timings_ms"]
+    assert (out / "config.resolved.toml").is_file()
+    scored = floorplan("eval-frames", out, sim, "--json", tmp_path / "e.json")
+    assert scored.returncode == 0, scored.stderr
+    assert "pixel accuracy" in scored.stdout and "paper: 20 of 38" in scored.stdout
+    assert json.loads((tmp_path / "e.json").read_text())["summary"]["frames"] == 2
+
+
+def test_parse_a_single_pair(tmp_path):
+    shared = shared_dataset("icl_livingroom1_micro")
+    result = floorplan("parse", "--rgb", shared / "image" / "00050.jpg", "--depth", shared / "depth" / "00050.png",
+                       "--out", tmp_path / "one")
+    assert result.returncode == 0, result.stderr
+    parse = json.loads((tmp_path / "one" / "frames" / "000000" / "parse.json").read_text())
+    assert parse["ok"] and parse["floor"] is not None
+
+
+def test_eval_frames_on_the_wrong_folder_is_one_line(tmp_path):
+    assert_one_line_error(floorplan("eval-frames", tmp_path, tmp_path), "no frames/ folder")

@@ -16,6 +16,7 @@ SUBCOMMANDS = {
     "demo": ("mapper.cli.demo", "run the main job on the embedded synthetic building"),
     "simulate": ("mapper.cli.simulate", "render a synthetic building into a TUM-format folder with ground truth"),
     "parse": ("mapper.cli.parse", "parse every frame with Taylor & Cowley's method: walls, intervals, 2.5D layout"),
+    "eval-frames": ("mapper.cli.eval_frames", "score parsed frames against synthetic ground truth (pixel accuracy, the paper's count)"),
     "info": ("mapper.cli.info", "describe a recording: frames, resolution, intrinsics, depth scale, ground truth"),
 }
 
@@ -60,6 +61,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"floorplan {name}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into head and the like: stop quietly
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

@@ -71,11 +71,31 @@ def random_views(building: Building, count: int, sim: SimulationConfig, rng: np.
         x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
         if not _free(building, x, y, 0.4):
             continue
+        yaw = rng.uniform(-math.pi, math.pi)
+        if clear_distance(building, x, y, yaw) < sim.min_view_depth_m:
+            continue  # a person parsing a room points the camera into it, not at a wall a step away
         height = sim.eye_height_m + rng.uniform(-1, 1) * sim.eye_height_jitter_m
         pitch = math.radians(rng.uniform(*sim.pitch_deg))
         roll = math.radians(rng.uniform(-1, 1) * sim.roll_deg)
-        poses.append(camera_pose(np.array([x, y, height]), rng.uniform(-math.pi, math.pi), pitch, roll))
+        poses.append(camera_pose(np.array([x, y, height]), yaw, pitch, roll))
     return np.array(poses)
+
+
+def clear_distance(building: Building, x: float, y: float, yaw_rad: float, step_m: float = 0.05,
+                   limit_m: float = 20.0, eye_level_m: float = 1.2) -> float:
+    """Free space from (x, y) along heading ``yaw_rad``, m: up to a wall or to clutter taller than
+    ``eye_level_m`` (one looks over desks and chairs, not over cabinets and partitions)."""
+    dx, dy = math.cos(yaw_rad), math.sin(yaw_rad)
+    tall = [(lo, hi) for item in building.spec.clutter for lo, hi in clutter_boxes(item) if hi[2] > eye_level_m]
+    distance = 0.0
+    while distance < limit_m:
+        distance += step_m
+        px, py = x + dx * distance, y + dy * distance
+        if building.room_at(px, py) is None and not building.in_opening(px, py):
+            return distance
+        if any(lo[0] <= px <= hi[0] and lo[1] <= py <= hi[1] for lo, hi in tall):
+            return distance
+    return limit_m
 
 
 def _room_centre(building: Building, room: int) -> np.ndarray:

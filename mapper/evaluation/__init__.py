@@ -1,0 +1,1 @@
+"""Scoring results against ground truth: per-frame layouts now; trajectories and plans later."""

@@ -1,0 +1,41 @@
+"""Accuracy floors of the per-frame parser on a small fixed synthetic set.
+
+Regression guards, not targets: the floors sit just under what the parser
+reaches today (benchmarks/parse_accuracy.py measures the targets on held-out
+buildings). Everything is seeded, so the figures are exact for a given commit.
+"""
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from frame_parser.output import write_parse
+from frame_parser.pipeline import parse_frame
+from mapper.config import Config, SimulationConfig
+from mapper.evaluation.frames import evaluate_frames
+from mapper.sources import frame_name, open_source
+from mapper.sources.synthetic.source import SyntheticSource, parse_synthetic
+from mapper.sources.synthetic.writer import write_simulation
+
+SPECS = Path(__file__).resolve().parents[1] / "datasets" / "synthetic"
+# (spec, views): measured at this commit (mean pixel accuracy, fully correct of 8)
+FLOORS = {
+    "office_corridor.toml": (0.80, 3),   # reached 0.831, 4
+    "two_rooms.toml": (0.92, 4),         # reached 0.944, 5
+}
+
+
+@pytest.mark.parametrize("spec_name", sorted(FLOORS))
+def test_layout_accuracy_floor(tmp_path, spec_name):
+    spec, seed = parse_synthetic(str(SPECS / spec_name))
+    config = dataclasses.replace(Config(), simulation=dataclasses.replace(SimulationConfig(), frames=8,
+                                                                          views="random"))
+    write_simulation(SyntheticSource(spec, config, seed, spec_name), tmp_path / "sim")
+    for frame in open_source(tmp_path / "sim"):
+        write_parse(parse_frame(frame, config.parser, config.sensor), tmp_path / "parse" / "frames" / frame_name(frame.index))
+    summary = evaluate_frames(tmp_path / "parse", tmp_path / "sim")["summary"]
+    accuracy_floor, fully_correct_floor = FLOORS[spec_name]
+    assert summary["frames"] == 8
+    assert summary["pixel_accuracy_mean"] >= accuracy_floor
+    assert summary["fully_correct"] >= fully_correct_floor

@@ -125,6 +125,11 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     rotation = best
     if config.refine_rotation:
         rotation = _refine(rotation, normals, sizes, cos_align)
+    # With the refined up direction, the camera height is the median height of the floor's own
+    # pixels: extrapolating the floor's fitted plane to the camera amplifies its tilt error.
+    up = rotation[:, 2]
+    floor_points = intrinsics.backproject(depth_m)[(planes.labels == floor) & (depth_m > 0)]
+    camera_height = float(np.median(-(floor_points @ up)))
     along = normals @ rotation  # (P, 3): components along the Manhattan axes
     axis = np.argmax(np.abs(along), axis=1)
     plane_axis = np.where(np.max(np.abs(along), axis=1) > cos_align, axis, AXIS_NONE).astype(np.int8)
@@ -133,7 +138,8 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     for k in np.argsort(-sizes):
         if (plane_axis[k] == AXIS_Z and along[k, 2] < 0 and sizes[k] >= config.ceiling_min_fraction * h * w
                 and -planes.planes[k].offset_m > 0.3):
-            ceiling, ceiling_height = int(k), float(camera_height - planes.planes[k].offset_m)
+            ceiling_points = intrinsics.backproject(depth_m)[(planes.labels == k) & (depth_m > 0)]
+            ceiling, ceiling_height = int(k), float(camera_height + np.median(ceiling_points @ up))
             break
     points_m = points_c @ rotation
     backdrop = np.array([points_m[:, 0].min(), points_m[:, 0].max(), points_m[:, 1].min(), points_m[:, 1].max()])

@@ -84,6 +84,9 @@ class SegmentationConfig:
     grid_spacing_px: int = 48
     """Extra vertices on a coarse grid, px apart, so that textureless areas get bounded triangles
     (the paper is silent; without them one sliver can span a whole wall and the floor). 0 = none."""
+    merge: str = "rounds"
+    """'heap' (the paper: pop the cheapest adjacent pair, merge, re-key its neighbours) or
+    'rounds' (ours, vectorized Boruvka rounds: every region merges with its cheapest neighbour)."""
     merge_threshold: float = 0.10
     """Stop merging when the cheapest normalized boundary cost exceeds this."""
     edge_weight: float = 0.25

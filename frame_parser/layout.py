@@ -44,7 +44,8 @@ class Layout:
     Attributes
     ----------
     pixel_wall : (H, W) int32
-        Best wall of each pixel, -1 where no wall explains it.
+        Best wall of each pixel, -1 where no wall explains it (evaluated on every
+        ``pixel_stride``-th pixel and repeated over its block).
     costs : (n_i, n_w) float64
         f_i(j); inf where wall j is not in front of the camera over interval i.
     labels : (n_i,) int32
@@ -92,9 +93,12 @@ def wall_depths(rays_m: np.ndarray, walls: WallSet) -> np.ndarray:
     return out
 
 
-def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, planes: PlaneSet, frame: ManhattanFrame,
-                        walls: WallSet, config: LayoutConfig, band: float) -> np.ndarray:
-    """(H, W) int32: the wall that best explains each pixel's disparity and orientation, -1 if none."""
+def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, plane_labels: np.ndarray, planes: PlaneSet,
+                        frame: ManhattanFrame, walls: WallSet, config: LayoutConfig, band: float) -> np.ndarray:
+    """(...) int32: the wall that best explains each pixel's disparity and orientation, -1 if none.
+
+    ``depth_m``, ``rays_m`` (..., 3) and ``plane_labels`` cover the same pixels (all, or a sample).
+    """
     t = wall_depths(rays_m, walls)  # (n_w, H, W)
     valid = depth_m > 0
     observed = np.where(valid, 1.0 / np.where(valid, depth_m, 1.0), 0.0)
@@ -108,7 +112,7 @@ def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, planes: PlaneSe
         plane_normals_m = np.array([p.normal_c for p in planes.planes]) @ frame.camera_from_manhattan
         for j, wall in enumerate(walls.walls):
             agrees = np.append(plane_normals_m @ wall.normal_m > cos_limit, True)  # index -1: no plane
-            residual[j][~agrees[planes.labels]] = np.inf
+            residual[j][~agrees[plane_labels]] = np.inf
     best = np.argmin(residual, axis=0)
     best_residual = np.take_along_axis(residual, best[None], axis=0)[0]
     return np.where(best_residual < band, best, -1).astype(np.int32)
@@ -224,17 +228,22 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     x_n, y_n = intrinsics.normalized_grid()
     rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=-1) @ rotation
     band = max(config.pixel_band_sigmas * disparity_noise, planes.disparity_band)
-    pixel_wall = best_wall_per_pixel(depth_m, rays_m, planes, frame, walls, config, band)
-    ceiling = model_ceiling(frame, walls, config)
     stride = max(config.pixel_stride, 1)
-    sampled_rays = rays_m[::stride, ::stride].reshape(-1, 3)
+    sampled_rays = rays_m[::stride, ::stride]
+    sampled_depth = depth_m[::stride, ::stride]
+    sampled_wall = best_wall_per_pixel(sampled_depth, sampled_rays, planes.labels[::stride, ::stride], planes, frame,
+                                       walls, config, band)
+    h, w = depth_m.shape
+    pixel_wall = np.repeat(np.repeat(sampled_wall, stride, axis=0), stride, axis=1)[:h, :w]
+    ceiling = model_ceiling(frame, walls, config)
+    sampled_rays = sampled_rays.reshape(-1, 3)
     theta = pixel_angles(intrinsics, rotation, intervals.forward_m, intervals.right_m)[::stride, ::stride].ravel()
     t = wall_depths(sampled_rays, walls)  # (n_w, N)
     height = frame.camera_height_m + t * sampled_rays[:, 2][None]
     inside = np.isfinite(t) & (height >= 0.0) & (height <= ceiling)
-    sampled_depth = depth_m[::stride, ::stride].ravel().astype(np.float64)
+    sampled_depth = sampled_depth.ravel().astype(np.float64)
     observed = np.where(sampled_depth > 0, 1.0 / np.where(sampled_depth > 0, sampled_depth, 1.0), 0.0)
-    penalty = pixel_penalties(pixel_wall[::stride, ::stride].ravel(), observed, t, band, config)
+    penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config)
     # A wall is a legal label on an interval only if it is in front of the camera at both end points.
     ends = intervals.direction(intervals.edges_rad)  # (n_i + 1, 2)
     in_front = np.stack([wall.position_m / np.where(np.abs(ends[:, wall.axis]) > 1e-12, ends[:, wall.axis], 1e-12) > 0

@@ -92,10 +92,21 @@ def plane_from_model(model: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def fit_affine(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Least-squares (a, b, c) of w = a u + b v + c."""
-    design = np.stack([u, v, np.ones_like(u)], axis=1)
-    model, *_ = np.linalg.lstsq(design, w, rcond=None)
-    return model
+    """Least-squares (a, b, c) of w = a u + b v + c, by the 3x3 normal equations.
+
+    Normalized coordinates lie within about +-0.7 and are centred on the
+    principal point, so the normal equations are well conditioned; they cost
+    a few sums instead of a QR of an (N, 3) matrix.
+    """
+    n = float(len(u))
+    su, sv, sw = u.sum(), v.sum(), w.sum()
+    normal = np.array([[u @ u, u @ v, su], [u @ v, v @ v, sv], [su, sv, n]])
+    rhs = np.array([u @ w, v @ w, sw])
+    try:
+        return np.linalg.solve(normal, rhs)
+    except np.linalg.LinAlgError:
+        model, *_ = np.linalg.lstsq(np.stack([u, v, np.ones_like(u)], axis=1), w, rcond=None)
+        return model
 
 
 def ransac_affine(u: np.ndarray, v: np.ndarray, w: np.ndarray, band: float, iterations: int,

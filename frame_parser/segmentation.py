@@ -16,6 +16,13 @@ and falls with the shared boundary relative to the smaller perimeter:
     cost(a, b) = (|c_a - c_b| + edge_weight * f_edge(a, b)) / sqrt(L_ab / min(P_a, P_b))
 
 Regions below ``min_region_px`` are finally merged into their cheapest neighbour.
+
+Two merge orders are available (``SegmentationConfig.merge``): the paper's
+heap, one pair at a time, and ``rounds`` (vectorized, ours; Boruvka's
+scheme): each round every region picks its cheapest neighbour, all picked
+pairs under the threshold merge at once, and the costs are recomputed. The
+heap's order is exact; rounds differ where a region's cheapest neighbour
+would have changed within a round. Both are measured in the README.
 """
 
 from __future__ import annotations
@@ -215,7 +222,12 @@ def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
     perimeter = np.bincount(owner, weights=np.linalg.norm(vertices[sides[:, 1]] - vertices[sides[:, 0]], axis=1),
                             minlength=n_tri)
 
-    region_of_triangle = _merge(area, colour_sum, perimeter, tri_a, tri_b, length, length * on_edge, config)
+    if config.merge == "heap":
+        region_of_triangle = _merge(area, colour_sum, perimeter, tri_a, tri_b, length, length * on_edge, config)
+    elif config.merge == "rounds":
+        region_of_triangle = _merge_rounds(area, colour_sum, perimeter, tri_a, tri_b, length, length * on_edge, config)
+    else:
+        raise ValueError(f"segmentation.merge must be 'heap' or 'rounds', got {config.merge!r}")
     _, region_of_triangle = np.unique(region_of_triangle, return_inverse=True)
     region_of_triangle = region_of_triangle.astype(np.int32)
     labels = region_of_triangle[triangle_of_pixel]
@@ -305,3 +317,83 @@ def _merge(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length, confi
         return root
 
     return np.array([find(t) for t in range(n)], np.int64)
+
+
+def _edge_costs(size, csum, perim, a, b, length, edge_length, weight):
+    mean = csum / size[:, None]
+    d = np.linalg.norm(mean[a] - mean[b], axis=1)
+    ratio = length / np.maximum(np.minimum(perim[a], perim[b]), 1e-9)
+    return (d + weight * edge_length / np.maximum(length, 1e-9)) / np.sqrt(np.maximum(ratio, 1e-6))
+
+
+def _merge_rounds(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length, config: SegmentationConfig,
+                  max_rounds: int = 100) -> np.ndarray:
+    """Agglomerative merging in vectorized (Boruvka) rounds; returns a region per triangle.
+
+    Each round, every region picks its cheapest neighbour; the picked pairs whose
+    cost is under the threshold are merged all at once (connected components),
+    and the costs are recomputed from the merged regions' statistics.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(area)
+    label = np.arange(n)
+    size = area.astype(np.float64).copy()
+    csum = colour_sum.astype(np.float64).copy()
+    perim = perimeter.astype(np.float64).copy()
+    a, b, L, E = _aggregate_edges(np.minimum(tri_a, tri_b), np.maximum(tri_a, tri_b), length, edge_length, n)
+
+    def merge(edges: np.ndarray) -> None:
+        nonlocal a, b, L, E, size, csum, perim, label
+        m = len(size)
+        graph = coo_matrix((np.ones(len(edges)), (a[edges], b[edges])), shape=(m, m))
+        count, component = connected_components(graph, directed=False)
+        inner = component[a] == component[b]
+        size = np.bincount(component, size, count)
+        csum = np.stack([np.bincount(component, csum[:, k], count) for k in range(3)], axis=1)
+        perim = np.bincount(component, perim, count) - 2.0 * np.bincount(component[a[inner]], L[inner], count)
+        label = component[label]
+        keep = ~inner
+        a, b, L, E = _aggregate_edges(np.minimum(component[a[keep]], component[b[keep]]),
+                                      np.maximum(component[a[keep]], component[b[keep]]), L[keep], E[keep], count)
+
+    def cheapest(cost: np.ndarray, from_mask: np.ndarray) -> np.ndarray:
+        """Edge index of each masked region's cheapest edge."""
+        ends = np.concatenate([a, b])
+        edge = np.concatenate([np.arange(len(a))] * 2)
+        keep = from_mask[ends]
+        ends, edge = ends[keep], edge[keep]
+        order = np.lexsort((cost[edge], ends))
+        ends, edge = ends[order], edge[order]
+        return edge[np.r_[True, ends[1:] != ends[:-1]]] if len(ends) else edge
+
+    for _ in range(max_rounds):
+        if len(a) == 0:
+            break
+        cost = _edge_costs(size, csum, perim, a, b, L, E, config.edge_weight)
+        picked = cheapest(cost, np.ones(len(size), bool))
+        picked = np.unique(picked[cost[picked] <= config.merge_threshold])
+        if len(picked) == 0:
+            break
+        merge(picked)
+    for _ in range(max_rounds):  # small leftovers join their cheapest neighbour
+        small = size < config.min_region_px
+        if len(a) == 0 or not small.any():
+            break
+        cost = _edge_costs(size, csum, perim, a, b, L, E, config.edge_weight)
+        picked = np.unique(cheapest(cost, small))
+        if len(picked) == 0:
+            break
+        merge(picked)
+    return label
+
+
+def _aggregate_edges(a, b, length, edge_length, n):
+    """Sum duplicate (a, b) region pairs."""
+    if len(a) == 0:
+        return a, b, length, edge_length
+    keys = a.astype(np.int64) * n + b
+    unique, inverse = np.unique(keys, return_inverse=True)
+    return (unique // n).astype(np.int64), (unique % n).astype(np.int64), \
+        np.bincount(inverse, length, len(unique)), np.bincount(inverse, edge_length, len(unique))

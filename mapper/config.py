@@ -80,6 +80,10 @@ class SimulationConfig:
     """Amplitude of camera roll, degrees."""
     min_view_depth_m: float = 2.5
     """Random views look into the room: at least this much free floor straight ahead, m."""
+    min_view_floor: float = 0.08
+    """... and the floor covers at least this share of the image (a coarse ray cast checks)."""
+    max_view_clutter: float = 0.4
+    """... and clutter covers at most this share (not a close-up of a cabinet)."""
     noise: bool = True
     """Apply the sensor model (noise, quantization, dropout) to the rendered depth."""
     image_noise: float = 2.0

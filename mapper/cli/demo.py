@@ -3,8 +3,10 @@
 Until the mapper lands this simulates the building of
 ``datasets/synthetic/office_corridor.toml`` (a tour through every room),
 reads the written sequence back through the TUM reader as any recording
-would be read, and draws what it holds: a contact sheet of frames with their
-ground truth, and the ground-truth plan with the camera's path.
+would be read, parses every ``--parse-every``-th frame with Taylor & Cowley's
+method, scores the parses against the ground truth, and draws what it holds:
+frames with their ground truth, the ground-truth plan with the camera's path,
+and one parse's stages sheet.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ def add_arguments(parser) -> None:
                         help="building to simulate (default: the embedded office_corridor)")
     parser.add_argument("--frames", type=int, metavar="N", help="frames to simulate (default: one full tour)")
     parser.add_argument("--workers", type=int, default=2, metavar="N", help="render in N processes (default 2)")
+    parser.add_argument("--parse-every", type=int, default=12, metavar="N", help="parse every N-th frame (default 12)")
     parser.add_argument("--config", metavar="FILE", help="TOML overrides (configs/*.toml)")
 
 
@@ -75,6 +78,26 @@ def run(args) -> int:
     plan_png = out / "plan.png"
     cv2.imwrite(str(plan_png), cv2.cvtColor(draw_plan(plan, trajectory), cv2.COLOR_RGB2BGR))
 
+    from frame_parser.output import write_parse
+    from frame_parser.pipeline import parse_frame
+    from mapper.evaluation.frames import evaluate_frames
+    from mapper.sources import frame_name
+
+    parse_dir = out / "parse"
+    timings, telling = [], None
+    for frame in source.frames(every=max(args.parse_every, 1)):
+        parse = parse_frame(frame, config.parser, config.sensor)
+        write_parse(parse, parse_dir / "frames" / frame_name(frame.index))
+        timings.append(parse.timings_ms["total"])
+        if parse.ok and (telling is None or len(parse.walls.observed) > telling[1]):
+            telling = (frame.index, len(parse.walls.observed))
+    scores = evaluate_frames(parse_dir, sequence_dir)["summary"]
+    stages_png = out / "stages.png"
+    if telling is not None:
+        import shutil
+
+        shutil.copyfile(parse_dir / "frames" / frame_name(telling[0]) / "stages.png", stages_png)
+
     print(f"demo: read back {info['frames']} frames ({info['resolution'][0]}x{info['resolution'][1]}, "
           f"{info['duration_s']:.1f} s, ground truth for {info['ground_truth_frames']})")
     print(f"demo: building: {summary['rooms']} rooms, {summary['wall_faces']} wall faces, {summary['doors']} doors")
@@ -83,6 +106,12 @@ def run(args) -> int:
     print(f"  {sequence_dir}/gt/         ground truth: building.json, labels/, layout_depth/, seen.json, spec.toml")
     print(f"  {frames_png}    frames with their ground truth")
     print(f"  {plan_png}      ground-truth floor plan and the camera's path")
+    print(f"  {parse_dir}/frames/     {scores['frames']} parsed frames: parse.json, layout.png, layout_depth.png, stages.png")
+    if telling is not None:
+        print(f"  {stages_png}    the parser's stages on frame {telling[0]:06d}")
+    print(f"demo: parser on {scores['frames']} frames: pixel accuracy {100 * scores['pixel_accuracy_mean']:.1f} %, "
+          f"fully correct {scores['fully_correct']}, one wall wrong {scores['one_error']}, two or more "
+          f"{scores['two_or_more']}; median {np.median(timings):.0f} ms per frame")
     print(f"demo: done in {time.perf_counter() - started:.0f} s")
     return 0
 

@@ -94,6 +94,18 @@ class Renderer:
         x_n, y_n = intrinsics.normalized_grid()
         self._rays_c = np.stack([x_n, y_n, np.ones_like(x_n)], axis=-1).reshape(-1, 3)
 
+    def coverage(self, world_from_camera: np.ndarray, step_px: int = 8) -> tuple[float, float]:
+        """Shares of (every ``step_px``-th) pixels that see the floor and that see clutter, with clutter."""
+        rays_c = self._rays_c.reshape(self.intrinsics.height, self.intrinsics.width, 3)[::step_px, ::step_px]
+        directions_w = rays_c.reshape(-1, 3) @ world_from_camera[:3, :3].T
+        origin = np.broadcast_to(world_from_camera[:3, 3], directions_w.shape)
+        hits = self._full_scene.cast_rays(self._o3c.Tensor(np.concatenate([origin, directions_w], 1).astype(np.float32)))
+        geometry = hits["geometry_ids"].numpy().astype(np.int64)
+        prim = hits["primitive_ids"].numpy().astype(np.int64)
+        structure = geometry == 0
+        floor = structure & (self._struct_label[np.where(structure, prim, 0)] == LABEL_FLOOR)
+        return float(floor.mean()), float((geometry == 1).mean())
+
     def render(self, world_from_camera: np.ndarray, rng: np.random.Generator) -> RenderedView:
         """Render one view from ``world_from_camera`` (4x4, OpenCV camera frame)."""
         h, w = self.intrinsics.height, self.intrinsics.width

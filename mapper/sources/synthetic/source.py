@@ -71,13 +71,26 @@ class SyntheticSource(FrameSource):
         self.seed = seed
         self.building = Building(spec)
         rng = np.random.default_rng([seed, 1])
-        make = tour if sim.views == "tour" else random_views
-        poses = make(self.building, sim.frames, sim, rng)
+        self.intrinsics = intrinsics
+        self._renderer: Renderer | None = None
+        if sim.views == "tour":
+            poses = tour(self.building, sim.frames, sim, rng)
+        else:
+            def accept(pose: np.ndarray) -> bool:
+                floor, clutter = self._get_renderer().coverage(pose)
+                return floor >= sim.min_view_floor and clutter <= sim.max_view_clutter
+
+            poses = random_views(self.building, sim.frames, sim, rng, accept)
         super().__init__(Path(name), intrinsics, origin, None, np.arange(sim.frames) / sim.fps, poses)
         self.notes.append(f"{sim.views} of {sim.frames} frames through {spec.name!r} "
                           f"({len(spec.rooms)} rooms, {len(spec.openings)} openings, {len(spec.clutter)} pieces of clutter)")
-        self._renderer: Renderer | None = None
         self._cache: tuple[int, RenderedView] | None = None
+
+    def _get_renderer(self) -> Renderer:
+        if self._renderer is None:
+            sim = self.config.simulation
+            self._renderer = Renderer(self.building, self.intrinsics, self.config.sensor, sim.image_noise, sim.noise)
+        return self._renderer
 
     @property
     def poses(self) -> np.ndarray:
@@ -88,10 +101,7 @@ class SyntheticSource(FrameSource):
         """Frame ``index`` with all its ground truth (rendered once, then cached)."""
         if self._cache is not None and self._cache[0] == index:
             return self._cache[1]
-        if self._renderer is None:
-            sim = self.config.simulation
-            self._renderer = Renderer(self.building, self.intrinsics, self.config.sensor, sim.image_noise, sim.noise)
-        view = self._renderer.render(self._ground_truth[index], np.random.default_rng([self.seed, 2, index]))
+        view = self._get_renderer().render(self._ground_truth[index], np.random.default_rng([self.seed, 2, index]))
         self._cache = (index, view)
         return view
 

@@ -52,8 +52,13 @@ def _free(building: Building, x: float, y: float, clearance_m: float) -> bool:
     return True
 
 
-def random_views(building: Building, count: int, sim: SimulationConfig, rng: np.random.Generator) -> np.ndarray:
+def random_views(building: Building, count: int, sim: SimulationConfig, rng: np.random.Generator,
+                 accept=None) -> np.ndarray:
     """``count`` independent views from random free places in random rooms.
+
+    A view looks into the room (``sim.min_view_depth_m`` of free space ahead);
+    ``accept(world_from_camera) -> bool``, if given, vets each candidate further
+    (the synthetic source checks with a coarse ray cast that the floor is in view).
 
     Returns
     -------
@@ -77,7 +82,10 @@ def random_views(building: Building, count: int, sim: SimulationConfig, rng: np.
         height = sim.eye_height_m + rng.uniform(-1, 1) * sim.eye_height_jitter_m
         pitch = math.radians(rng.uniform(*sim.pitch_deg))
         roll = math.radians(rng.uniform(-1, 1) * sim.roll_deg)
-        poses.append(camera_pose(np.array([x, y, height]), yaw, pitch, roll))
+        pose = camera_pose(np.array([x, y, height]), yaw, pitch, roll)
+        if accept is not None and not accept(pose):
+            continue
+        poses.append(pose)
     return np.array(poses)
 
 

@@ -1,6 +1,7 @@
 """Speed of the per-frame parser, per stage, against Open3D's plane detection on the same frames.
 
-    python benchmarks/parse_frame.py [--source SOURCE] [--frames 50] [--warmup 3] [--cpu 0] [--json PATH]
+    python benchmarks/parse_frame.py [--source SOURCE] [--frames 50] [--warmup 3] [--cpu 0] [--config FILE]
+                                     [--json PATH]
 
 One process pinned to one core (``sched_setaffinity``). For each frame, in the
 same run: our ``parse_frame`` (every stage timed) and what a user would reach
@@ -32,6 +33,7 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=50)
     parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--cpu", type=int, default=0, help="core to pin to")
+    parser.add_argument("--config", metavar="FILE", help="TOML overrides (e.g. segmentation.merge = 'heap')")
     parser.add_argument("--json", metavar="PATH")
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
@@ -39,11 +41,11 @@ def main() -> None:
 
     from frame_parser.open3d_loader import import_open3d
     from frame_parser.pipeline import STAGES, parse_frame
-    from mapper.config import Config
+    from mapper.config import load_config
     from mapper.sources import open_source
 
     o3d = import_open3d()
-    config = Config()
+    config = load_config(args.config)
     if args.source.startswith("synthetic:"):
         config = dataclasses.replace(config, simulation=dataclasses.replace(
             config.simulation, frames=args.frames + args.warmup, views="random"))
@@ -81,6 +83,7 @@ def main() -> None:
     result = {
         "benchmark": "parse_frame", "source": args.source, "frames": len(ours["total"]),
         "resolution": [frames[0].intrinsics.width, frames[0].intrinsics.height], "cpu_pinned": args.cpu,
+        "segmentation_merge": config.parser.segmentation.merge, "layout_cost": config.parser.layout.cost,
         "ours_median_ms": median, "open3d_median_ms": median_o3d,
         "ratio_ours_over_open3d": round(median["total"] / median_o3d["total"], 3),
         "median_walls": float(np.median(walls)), "median_open3d_patches": float(np.median(patches)),

@@ -61,7 +61,8 @@ def main() -> None:
               f"fully correct {s['fully_correct']}, one wrong {s['one_error']}, two or more {s['two_or_more']}")
     pooled = summarize(all_scores)
     print(f"all: {pooled['frames']} views of {len(args.seeds)} buildings (seeds {' '.join(map(str, args.seeds))}): "
-          f"pixel accuracy {100 * pooled['pixel_accuracy_mean']:.1f} % mean, "
+          f"pixel accuracy {100 * pooled['pixel_accuracy_mean']:.1f} % mean "
+          f"({100 * pooled['in_range_accuracy_mean']:.1f} % within 4.5 m), "
           f"fully correct {pooled['fully_correct']} ({100 * pooled['fully_correct_share']:.0f} %), "
           f"one wrong {pooled['one_error']}, two or more {pooled['two_or_more']}   "
           f"[paper: 20 / 16 / 2 of 38 = {100 * 20 / 38:.0f} % fully correct]")

@@ -13,7 +13,11 @@ Hungarian method on pixel overlap. Then:
   more, of 38 frames.
 
 Ground-truth codes other than floor and walls (nothing, ceiling, the
-underside of a lintel) are not scored.
+underside of a lintel) are not scored. Beside the accuracy over all floor and
+wall pixels, the accuracy over those whose ground-truth layout lies within
+the sensor's range (``gt/layout_depth`` <= ``max_depth_m``, 4.5 m for a
+Kinect) is reported too: beyond it a single frame has no evidence (the
+paper's fourth failure case, "beyond the range of the sensor").
 """
 
 from __future__ import annotations
@@ -39,6 +43,8 @@ class FrameScore:
     pixel_accuracy: float
     """Correct share of ground-truth floor and wall pixels."""
     scored_pixels: int
+    in_range_accuracy: float
+    """The same over pixels whose ground-truth layout depth is within range (1.0 if none)."""
     walls_scored: int
     """Ground-truth walls covering at least ``min_wall_fraction`` of the image."""
     wall_errors: int
@@ -48,13 +54,15 @@ class FrameScore:
 
 
 def score_frame(predicted: np.ndarray, truth: np.ndarray, index: int = 0, min_wall_fraction: float = 0.02,
-                min_wall_recall: float = 0.8) -> FrameScore:
+                min_wall_recall: float = 0.8, in_range: np.ndarray | None = None) -> FrameScore:
     """Score one predicted label image against the ground truth.
 
     Parameters
     ----------
     predicted, truth : (H, W) integer
         Structural labels: 1 floor, 10 + k wall k (others ignored).
+    in_range : (H, W) bool, optional
+        Pixels whose ground-truth layout the sensor could measure.
     """
     if predicted.shape != truth.shape:
         raise InputError(f"frame {index:06d}: prediction is {predicted.shape[::-1]} but ground truth is {truth.shape[::-1]}")
@@ -79,6 +87,8 @@ def score_frame(predicted: np.ndarray, truth: np.ndarray, index: int = 0, min_wa
     correct |= (truth >= WALL0) & (predicted == expected)
     n_scored = int(scored.sum())
     accuracy = float(correct.sum() / n_scored) if n_scored else 1.0
+    near = scored if in_range is None else scored & in_range
+    in_range_accuracy = float(correct[near].mean()) if near.any() else 1.0
     walls_scored = errors = 0
     for gt in gt_walls:
         mask = truth == gt
@@ -87,7 +97,8 @@ def score_frame(predicted: np.ndarray, truth: np.ndarray, index: int = 0, min_wa
         walls_scored += 1
         if (predicted[mask] == matches.get(int(gt), -1)).mean() < min_wall_recall:
             errors += 1
-    return FrameScore(index, accuracy, n_scored, walls_scored, errors, {str(k): v for k, v in matches.items()})
+    return FrameScore(index, accuracy, n_scored, in_range_accuracy, walls_scored, errors,
+                      {str(k): v for k, v in matches.items()})
 
 
 def read_labels(path: Path) -> np.ndarray:
@@ -100,7 +111,7 @@ def read_labels(path: Path) -> np.ndarray:
     return image
 
 
-def evaluate_frames(pred_dir: str | Path, gt_dir: str | Path) -> dict:
+def evaluate_frames(pred_dir: str | Path, gt_dir: str | Path, max_depth_m: float = 4.5) -> dict:
     """Score every parsed frame of ``pred_dir`` (``floorplan parse``) against ``gt_dir`` (``floorplan simulate``).
 
     Returns
@@ -121,7 +132,12 @@ def evaluate_frames(pred_dir: str | Path, gt_dir: str | Path) -> dict:
         gt_path = labels_dir / f"{frame_dir.name}.png"
         if not gt_path.is_file():
             raise InputError(f"{gt_path}: no ground truth for parsed frame {frame_dir.name}")
-        scores.append(score_frame(read_labels(frame_dir / "layout.png"), read_labels(gt_path), int(frame_dir.name)))
+        depth_path = gt_dir / "gt" / "layout_depth" / f"{frame_dir.name}.png"
+        in_range = None
+        if depth_path.is_file():
+            in_range = (read_labels(depth_path).astype(np.float64) / 1000.0) <= max_depth_m
+        scores.append(score_frame(read_labels(frame_dir / "layout.png"), read_labels(gt_path), int(frame_dir.name),
+                                  in_range=in_range))
     if not scores:
         raise InputError(f"{frames_dir}: no parsed frames")
     return {"schema": "eval_frames/1", "pred": str(pred_dir), "gt": str(gt_dir),
@@ -137,5 +153,6 @@ def summarize(scores: list[FrameScore]) -> dict:
     pooled = sum(s.pixel_accuracy * s.scored_pixels for s in scores) / max(sum(s.scored_pixels for s in scores), 1)
     return {"frames": n, "pixel_accuracy_mean": round(float(np.mean([s.pixel_accuracy for s in scores])), 4),
             "pixel_accuracy_pooled": round(float(pooled), 4),
+            "in_range_accuracy_mean": round(float(np.mean([s.in_range_accuracy for s in scores])), 4),
             **counts, "fully_correct_share": round(counts["fully_correct"] / n, 4),
             "paper": {**PAPER_COUNTS, "fully_correct_share": round(20 / 38, 4)}}

@@ -84,6 +84,9 @@ def test_simulate_procedural_seed(tmp_path):
     (("info",), ("no SOURCE given",)),
     (("simulate", "synthetic:x", "--out", "OUT"), ("synthetic:x", "integer seed")),
     (("simulate", "missing.toml", "--out", "OUT"), ("missing.toml: no such file",)),
+    (("parse", "synthetic:1", "--out", "OUT", "--every", "0"), ("--every must be >= 1",)),
+    (("parse", "synthetic:1", "--out", "OUT", "--limit", "0"), ("--limit must be >= 1",)),
+    (("parse", "--rgb", "a.png", "--out", "OUT"), ("give either SOURCE or both --rgb and --depth",)),
 ])
 def test_errors_are_one_line_with_exit_code_2(tmp_path, args, fragments):
     args = [a.replace("OUT", str(tmp_path / "o")) for a in args]

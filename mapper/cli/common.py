@@ -24,6 +24,36 @@ def prepare_out_dir(path: str | Path) -> Path:
     return path
 
 
+def add_source_arguments(parser, source_help: str = "a recording folder, a spec .toml or synthetic:SEED") -> None:
+    """SOURCE, or --rgb and --depth for one pair; --camera and --config."""
+    parser.add_argument("source", nargs="?", metavar="SOURCE", help=source_help)
+    parser.add_argument("--rgb", metavar="FILE", help="a single colour image (with --depth)")
+    parser.add_argument("--depth", metavar="FILE", help="a single 16-bit depth PNG (with --rgb)")
+    parser.add_argument("--camera", metavar="FILE", help="camera.json to use when the recording has none")
+    add_config_arguments(parser)
+
+
+def open_from_args(args, config):
+    """The frame source the arguments of :func:`add_source_arguments` name."""
+    from mapper.sources import open_pair, open_source
+
+    if args.rgb or args.depth:
+        if not (args.rgb and args.depth) or args.source:
+            raise InputError("give either SOURCE or both --rgb and --depth")
+        return open_pair(args.rgb, args.depth, args.camera, config)
+    if args.source:
+        return open_source(args.source, args.camera, config)
+    raise InputError("no SOURCE given (a recording folder, a spec .toml, synthetic:SEED, or --rgb/--depth)")
+
+
+def check_every_limit(args) -> None:
+    """--every and --limit must be positive."""
+    if getattr(args, "every", 1) < 1:
+        raise InputError(f"--every must be >= 1, got {args.every}")
+    if getattr(args, "limit", None) is not None and args.limit < 1:
+        raise InputError(f"--limit must be >= 1, got {args.limit}")
+
+
 def add_config_arguments(parser) -> None:
     parser.add_argument("--config", metavar="FILE", help="TOML overrides of the defaults (configs/*.toml)")
 

@@ -6,11 +6,9 @@ import json
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("source", nargs="?", metavar="SOURCE", help="a recording folder, a spec .toml or synthetic:SEED")
-    parser.add_argument("--rgb", metavar="FILE", help="a single colour image (with --depth)")
-    parser.add_argument("--depth", metavar="FILE", help="a single 16-bit depth PNG (with --rgb)")
-    parser.add_argument("--camera", metavar="FILE", help="camera.json to use when the recording has none")
-    parser.add_argument("--config", metavar="FILE", help="TOML overrides (configs/*.toml)")
+    from mapper.cli.common import add_source_arguments
+
+    add_source_arguments(parser)
     parser.add_argument("--check", action="store_true", help="read every frame and count the unreadable ones")
     parser.add_argument("--every", type=int, default=1, metavar="N", help="with --check: every N-th frame")
     parser.add_argument("--limit", type=int, metavar="N", help="with --check: at most N frames")
@@ -18,19 +16,11 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from frame_parser.errors import InputError
-    from mapper.cli.common import load
-    from mapper.sources import open_pair, open_source
+    from mapper.cli.common import check_every_limit, load, open_from_args
 
+    check_every_limit(args)
     config = load(args)
-    if args.rgb or args.depth:
-        if not (args.rgb and args.depth) or args.source:
-            raise InputError("give either SOURCE or both --rgb and --depth")
-        source = open_pair(args.rgb, args.depth, args.camera, config)
-    elif args.source:
-        source = open_source(args.source, args.camera, config)
-    else:
-        raise InputError("no SOURCE given (a recording folder, a spec .toml, synthetic:SEED, or --rgb/--depth)")
+    source = open_from_args(args, config)
     info = source.describe()
     if args.check:
         read = sum(1 for _ in source.frames(args.every, args.limit))

@@ -6,12 +6,10 @@ import json
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("source", nargs="?", metavar="SOURCE", help="a recording folder, a spec .toml or synthetic:SEED")
-    parser.add_argument("--rgb", metavar="FILE", help="a single colour image (with --depth)")
-    parser.add_argument("--depth", metavar="FILE", help="a single 16-bit depth PNG (with --rgb)")
+    from mapper.cli.common import add_source_arguments
+
+    add_source_arguments(parser)
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder: frames/<index>/ and summary.json")
-    parser.add_argument("--camera", metavar="FILE", help="camera.json to use when the recording has none")
-    parser.add_argument("--config", metavar="FILE", help="TOML overrides (configs/*.toml)")
     parser.add_argument("--every", type=int, default=1, metavar="N", help="parse every N-th frame")
     parser.add_argument("--limit", type=int, metavar="N", help="parse at most N frames")
 
@@ -19,27 +17,18 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     import numpy as np
 
-    from frame_parser.errors import InputError
     from frame_parser.output import write_parse
     from frame_parser.pipeline import STAGES, parse_frame
-    from mapper.cli.common import Progress, load, prepare_out_dir
+    from mapper.cli.common import Progress, check_every_limit, load, open_from_args, prepare_out_dir
     from mapper.config import write_resolved
-    from mapper.sources import frame_name, open_pair, open_source
+    from mapper.sources import frame_name
 
+    check_every_limit(args)
     config = load(args)
-    if args.rgb or args.depth:
-        if not (args.rgb and args.depth) or args.source:
-            raise InputError("give either SOURCE or both --rgb and --depth")
-        source = open_pair(args.rgb, args.depth, args.camera, config)
-    elif args.source:
-        source = open_source(args.source, args.camera, config)
-    else:
-        raise InputError("no SOURCE given (a recording folder, a spec .toml, synthetic:SEED, or --rgb/--depth)")
-    if args.limit is not None and args.limit < 1:
-        raise InputError(f"--limit must be >= 1, got {args.limit}")
+    source = open_from_args(args, config)
     out = prepare_out_dir(args.out)
     write_resolved(config, out)
-    total = len(range(0, len(source), max(args.every, 1)))
+    total = len(range(0, len(source), args.every))
     total = min(total, args.limit) if args.limit else total
     progress = Progress("parse")
     frames, failures = [], []

@@ -153,8 +153,8 @@ class WallsConfig:
     """Vertical extent of a wall's points, m (tall cabinets and partitions pass; desks do not)."""
     min_top_m: float = 1.2
     """A wall's points reach at least this high above the floor, m."""
-    min_width_m: float = 0.25
-    """Horizontal extent of a wall's points, m."""
+    min_width_m: float = 0.1
+    """Horizontal extent of a wall's points, m (door jambs, 10-20 cm deep, are walls too)."""
     merge_offset_m: float = 0.06
     """Aligned planes of one axis and side closer than this are one wall, m."""
     max_free_top_fraction: float = 0.5

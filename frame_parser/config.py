@@ -356,9 +356,9 @@ def to_toml(config: Any) -> str:
 
 def _write_table(obj: Any, path: list[str], lines: list[str]) -> None:
     scalars, tables = [], []
-    for field in dataclasses.fields(obj):
-        value = getattr(obj, field.name)
-        (tables if dataclasses.is_dataclass(value) else scalars).append((field.name, value))
+    for item in dataclasses.fields(obj):
+        value = getattr(obj, item.name)
+        (tables if dataclasses.is_dataclass(value) else scalars).append((item.name, value))
     if path and scalars:
         lines.append(f"\n[{'.'.join(path)}]")
     for name, value in scalars:

@@ -94,7 +94,8 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     """
     n_planes = len(planes.planes)
     h, w = depth_m.shape
-    points_c = intrinsics.backproject(depth_m)[depth_m > 0]
+    points_image_c = intrinsics.backproject(depth_m)  # (H, W, 3), reused for floor and ceiling pixels
+    points_c = points_image_c[depth_m > 0]
     if len(points_c) > 20000:
         points_c = points_c[:: len(points_c) // 20000 + 1]
     if n_planes == 0 or len(points_c) == 0:
@@ -128,7 +129,7 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     # With the refined up direction, the camera height is the median height of the floor's own
     # pixels: extrapolating the floor's fitted plane to the camera amplifies its tilt error.
     up = rotation[:, 2]
-    floor_points = intrinsics.backproject(depth_m)[(planes.labels == floor) & (depth_m > 0)]
+    floor_points = points_image_c[(planes.labels == floor) & (depth_m > 0)]
     camera_height = float(np.median(-(floor_points @ up)))
     along = normals @ rotation  # (P, 3): components along the Manhattan axes
     axis = np.argmax(np.abs(along), axis=1)
@@ -138,7 +139,7 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     for k in np.argsort(-sizes):
         if (plane_axis[k] == AXIS_Z and along[k, 2] < 0 and sizes[k] >= config.ceiling_min_fraction * h * w
                 and -planes.planes[k].offset_m > 0.3):
-            ceiling_points = intrinsics.backproject(depth_m)[(planes.labels == k) & (depth_m > 0)]
+            ceiling_points = points_image_c[(planes.labels == k) & (depth_m > 0)]
             ceiling, ceiling_height = int(k), float(camera_height + np.median(ceiling_points @ up))
             break
     points_m = points_c @ rotation

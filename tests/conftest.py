@@ -85,3 +85,21 @@ def tum_folder(tmp_path: Path) -> Path:
 @pytest.fixture
 def redwood_folder(tmp_path: Path) -> Path:
     return make_redwood(tmp_path / "redwood_tiny")
+
+
+SPECS = Path(__file__).resolve().parents[1] / "datasets" / "synthetic"
+
+
+def synthetic_source(spec_name: str, frames: int, views: str = "random", seed: int | None = None, noise: bool = True):
+    """A SyntheticSource of ``datasets/synthetic/<spec_name>`` (or ``synthetic:N``) with test-sized settings."""
+    import dataclasses
+
+    from mapper.config import Config
+    from mapper.sources.synthetic.source import SyntheticSource, parse_synthetic
+
+    name = spec_name if spec_name.startswith("synthetic:") else str(SPECS / spec_name)
+    spec, spec_seed = parse_synthetic(name)
+    config = Config()
+    config = dataclasses.replace(config, simulation=dataclasses.replace(config.simulation, frames=frames, views=views,
+                                                                        noise=noise))
+    return SyntheticSource(spec, config, spec_seed if seed is None else seed, spec_name)

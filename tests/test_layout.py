@@ -1,8 +1,6 @@
 """Sec. II-C..F: the DP is exact, and the pipeline recovers a rendered room's layout."""
 
-import dataclasses
 import itertools
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,11 +12,8 @@ from frame_parser.frame import CameraIntrinsics, RGBDFrame
 from frame_parser.layout import solve_chain
 from frame_parser.manhattan import rotation_from
 from frame_parser.pipeline import parse_frame
-from mapper.config import Config, SimulationConfig
-from mapper.sources.synthetic.source import SyntheticSource
-from mapper.sources.synthetic.spec import load_building_spec
+from tests.conftest import synthetic_source
 
-SPECS = Path(__file__).resolve().parents[1] / "datasets" / "synthetic"
 UP_TOL_DEG = 1.0
 HEIGHT_TOL_M = 0.03
 
@@ -62,10 +57,8 @@ def test_rotation_from_is_proper_and_aligned():
 
 @pytest.fixture(scope="module")
 def parsed_views():
-    spec = load_building_spec(SPECS / "two_rooms.toml")
-    config = dataclasses.replace(Config(), simulation=dataclasses.replace(SimulationConfig(), frames=4,
-                                                                          views="random"))
-    source = SyntheticSource(spec, config, 7, "two_rooms")
+    source = synthetic_source("two_rooms.toml", frames=4, seed=7)
+    config = source.config
     return source, [parse_frame(source[i], config.parser, config.sensor) for i in range(len(source))]
 
 

@@ -1,8 +1,5 @@
 """Sec. II-B planes in disparity space: model algebra, RANSAC, and planes of a rendered room."""
 
-import dataclasses
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -10,11 +7,7 @@ from frame_parser.config import PlanesConfig, SegmentationConfig, SensorConfig
 from frame_parser.frame import CameraIntrinsics
 from frame_parser.planes import extract_planes, fit_affine, plane_from_model, ransac_affine
 from frame_parser.segmentation import segment
-from mapper.config import Config, SimulationConfig
-from mapper.sources.synthetic.source import SyntheticSource
-from mapper.sources.synthetic.spec import load_building_spec
-
-SPECS = Path(__file__).resolve().parents[1] / "datasets" / "synthetic"
+from tests.conftest import synthetic_source
 ANGLE_TOL_DEG = 2.0
 OFFSET_TOL_M = 0.03
 
@@ -49,11 +42,7 @@ def test_ransac_finds_the_plane_among_outliers_and_every_inlier_is_in_band():
 
 @pytest.fixture(scope="module")
 def room_view():
-    spec = load_building_spec(SPECS / "two_rooms.toml")
-    config = dataclasses.replace(Config(), simulation=dataclasses.replace(SimulationConfig(), frames=3,
-                                                                          views="random"))
-    source = SyntheticSource(spec, config, 2, "two_rooms")
-    return source, 1
+    return synthetic_source("two_rooms.toml", frames=3, seed=2), 1
 
 
 def gt_planes_c(source, index):

@@ -107,6 +107,9 @@ class PlanesConfig:
     """Inlier band in disparity, in units of the sensor's disparity noise."""
     min_disparity_band_per_m: float = 0.0015
     """Floor of the inlier band in disparity, 1/m (keeps clean synthetic or real depth from over-splitting)."""
+    region_fit_fraction: float = 0.9
+    """A region whose least-squares plane (refined on its inliers) explains this share of its samples
+    keeps that plane without RANSAC (1 sends every region to RANSAC)."""
     max_planes_per_region: int = 4
     """Recursive splits of one region's points into planar parts."""
     merge_angle_deg: float = 6.0

@@ -70,20 +70,45 @@ def horizontal_axes(camera_from_manhattan: np.ndarray) -> tuple[np.ndarray, np.n
     return forward, right
 
 
-def pixel_angles(intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarray, forward: np.ndarray,
-                 right: np.ndarray) -> np.ndarray:
-    """(H, W) horizontal angle of every pixel's ray, radians."""
+def pixel_rays(intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarray, stride: int = 1) -> np.ndarray:
+    """(H', W', 3) ray of every ``stride``-th pixel (z = 1 in the camera), Manhattan frame."""
     x_n, y_n = intrinsics.normalized_grid()
-    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=-1) @ camera_from_manhattan
-    return np.arctan2(rays_m[..., :2] @ right, rays_m[..., :2] @ forward)
+    x_n, y_n = x_n[::stride, ::stride], y_n[::stride, ::stride]
+    return np.stack([x_n, y_n, np.ones_like(x_n)], axis=-1) @ camera_from_manhattan
+
+
+def ray_angles(rays_m: np.ndarray, forward: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """(...) horizontal angle of rays (..., 3) in the Manhattan frame, radians."""
+    return np.arctan2(rays_m[..., 0] * right[0] + rays_m[..., 1] * right[1],
+                      rays_m[..., 0] * forward[0] + rays_m[..., 1] * forward[1])
+
+
+def pixel_angles(intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarray, forward: np.ndarray,
+                 right: np.ndarray, stride: int = 1) -> np.ndarray:
+    """(H', W') horizontal angle of every ``stride``-th pixel's ray, radians."""
+    return ray_angles(pixel_rays(intrinsics, camera_from_manhattan, stride), forward, right)
+
+
+def field_of_view(intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarray, forward: np.ndarray,
+                  right: np.ndarray) -> tuple[float, float]:
+    """(lo, hi) horizontal angles the image spans, radians.
+
+    The angle grows with the column in every row, so its extremes lie on the
+    image border; only the border's rays are cast.
+    """
+    x_n, y_n = intrinsics.normalized_grid()
+    border = np.concatenate([np.stack([x_n[:, 0], y_n[:, 0]], 1), np.stack([x_n[:, -1], y_n[:, -1]], 1),
+                             np.stack([x_n[0], y_n[0]], 1), np.stack([x_n[-1], y_n[-1]], 1)])
+    rays_m = np.concatenate([border, np.ones((len(border), 1))], axis=1) @ camera_from_manhattan
+    theta = ray_angles(rays_m, forward, right)
+    return float(theta.min()), float(theta.max())
 
 
 def divide_field_of_view(intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: WallSet,
                          config: IntervalsConfig) -> Intervals:
     """End points from wall segments and perpendicular-wall intersections, sorted (Sec. II-E)."""
     forward, right = horizontal_axes(frame.camera_from_manhattan)
-    theta = pixel_angles(intrinsics, frame.camera_from_manhattan, forward, right)
-    lo, hi = float(theta.min()), float(theta.max())
+    lo, hi = field_of_view(intrinsics, frame.camera_from_manhattan, forward, right)
     points = []
     for wall in walls.walls:
         for s0, s1 in wall.segments_m:

@@ -29,7 +29,7 @@ import numpy as np
 
 from frame_parser.config import LayoutConfig
 from frame_parser.frame import CameraIntrinsics
-from frame_parser.intervals import Intervals, pixel_angles
+from frame_parser.intervals import Intervals, pixel_rays, ray_angles
 from frame_parser.manhattan import ManhattanFrame
 from frame_parser.planes import PlaneSet
 from frame_parser.walls import WallSet
@@ -225,11 +225,9 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     than the plane fitting's own band).
     """
     rotation = frame.camera_from_manhattan
-    x_n, y_n = intrinsics.normalized_grid()
-    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=-1) @ rotation
     band = max(config.pixel_band_sigmas * disparity_noise, planes.disparity_band)
     stride = max(config.pixel_stride, 1)
-    sampled_rays = rays_m[::stride, ::stride]
+    sampled_rays = pixel_rays(intrinsics, rotation, stride)
     sampled_depth = depth_m[::stride, ::stride]
     sampled_wall = best_wall_per_pixel(sampled_depth, sampled_rays, planes.labels[::stride, ::stride], planes, frame,
                                        walls, config, band)
@@ -237,7 +235,7 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     pixel_wall = np.repeat(np.repeat(sampled_wall, stride, axis=0), stride, axis=1)[:h, :w]
     ceiling = model_ceiling(frame, walls, config)
     sampled_rays = sampled_rays.reshape(-1, 3)
-    theta = pixel_angles(intrinsics, rotation, intervals.forward_m, intervals.right_m)[::stride, ::stride].ravel()
+    theta = ray_angles(sampled_rays, intervals.forward_m, intervals.right_m)
     t = wall_depths(sampled_rays, walls)  # (n_w, N)
     height = frame.camera_height_m + t * sampled_rays[:, 2][None]
     inside = np.isfinite(t) & (height >= 0.0) & (height <= ceiling)
@@ -278,10 +276,8 @@ def render_layout(intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: Wa
     depth = np.zeros((h, w), np.float32)
     if not layout.spans:
         return labels, depth
-    rotation = frame.camera_from_manhattan
-    x_n, y_n = intrinsics.normalized_grid()
-    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=-1) @ rotation
-    theta = pixel_angles(intrinsics, rotation, intervals.forward_m, intervals.right_m)
+    rays_m = pixel_rays(intrinsics, frame.camera_from_manhattan)
+    theta = ray_angles(rays_m, intervals.forward_m, intervals.right_m)
     starts = np.array([s[0] for s in layout.spans])
     span = np.clip(np.searchsorted(starts, theta, side="right") - 1, 0, len(starts) - 1)
     wall_of_pixel = np.array([s[2] for s in layout.spans])[span]

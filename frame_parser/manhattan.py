@@ -81,7 +81,7 @@ def _not_found(reason: str, n_planes: int, up_c=None, floor=-1, height=0.0) -> M
 
 
 def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet,
-                         config: ManhattanConfig) -> ManhattanFrame:
+                         config: ManhattanConfig, points_c: np.ndarray | None = None) -> ManhattanFrame:
     """Floor, gravity, camera_from_manhattan and the backdrop of one frame (Sec. II-C).
 
     Parameters
@@ -91,11 +91,17 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     planes : PlaneSet
         Extended planes of Sec. II-B.
     config : ManhattanConfig
+    points_c : (H, W, 3) float, optional
+        The back-projected depth (computed if not given).
     """
     n_planes = len(planes.planes)
     h, w = depth_m.shape
-    points_image_c = intrinsics.backproject(depth_m)  # (H, W, 3), reused for floor and ceiling pixels
-    points_c = points_image_c[depth_m > 0]
+    if points_c is None:
+        points_c = intrinsics.backproject(depth_m)
+    # Statistics (points under the floor, floor and ceiling heights, the backdrop) use every 2nd pixel.
+    points_image_c = points_c[::2, ::2]
+    sampled_depth, sampled_labels = depth_m[::2, ::2], planes.labels[::2, ::2]
+    points_c = points_image_c[sampled_depth > 0]
     if len(points_c) > 20000:
         points_c = points_c[:: len(points_c) // 20000 + 1]
     if n_planes == 0 or len(points_c) == 0:
@@ -129,7 +135,7 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     # With the refined up direction, the camera height is the median height of the floor's own
     # pixels: extrapolating the floor's fitted plane to the camera amplifies its tilt error.
     up = rotation[:, 2]
-    floor_points = points_image_c[(planes.labels == floor) & (depth_m > 0)]
+    floor_points = points_image_c[(sampled_labels == floor) & (sampled_depth > 0)]
     camera_height = float(np.median(-(floor_points @ up)))
     along = normals @ rotation  # (P, 3): components along the Manhattan axes
     axis = np.argmax(np.abs(along), axis=1)
@@ -139,7 +145,7 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     for k in np.argsort(-sizes):
         if (plane_axis[k] == AXIS_Z and along[k, 2] < 0 and sizes[k] >= config.ceiling_min_fraction * h * w
                 and -planes.planes[k].offset_m > 0.3):
-            ceiling_points = points_image_c[(planes.labels == k) & (depth_m > 0)]
+            ceiling_points = points_image_c[(sampled_labels == k) & (sampled_depth > 0)]
             ceiling, ceiling_height = int(k), float(camera_height + np.median(ceiling_points @ up))
             break
     points_m = points_c @ rotation

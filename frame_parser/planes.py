@@ -109,6 +109,46 @@ def fit_affine(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
         return model
 
 
+def fit_affine_groups(group: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.ndarray, n_groups: int,
+                      weight: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares (a, b, c) of every group at once, from per-group sums of the normal equations.
+
+    Parameters
+    ----------
+    group : (N,) int
+        Group index of each sample, in [0, n_groups).
+    u, v, w : (N,) float64
+    n_groups : int
+    weight : (N,) bool, optional
+        Only these samples count (for refits on inliers).
+
+    Returns
+    -------
+    models : (n_groups, 3) float64
+    ok : (n_groups,) bool
+        Groups with at least 3 samples and a well-conditioned system.
+    """
+    if weight is not None:
+        keep = np.asarray(weight, bool)
+        group, u, v, w = group[keep], u[keep], v[keep], w[keep]
+
+    def total(x):
+        return np.bincount(group, weights=x, minlength=n_groups)
+
+    su, sv, n = total(u), total(v), np.bincount(group, minlength=n_groups).astype(np.float64)
+    normal = np.empty((n_groups, 3, 3))
+    normal[:, 0, 0], normal[:, 1, 1], normal[:, 2, 2] = total(u * u), total(v * v), n
+    normal[:, 0, 1] = normal[:, 1, 0] = total(u * v)
+    normal[:, 0, 2] = normal[:, 2, 0] = su
+    normal[:, 1, 2] = normal[:, 2, 1] = sv
+    rhs = np.stack([total(u * w), total(v * w), total(w)], axis=1)
+    ok = (n >= 3) & (np.abs(np.linalg.det(normal)) > 1e-12 * np.maximum(n, 1) ** 3)
+    models = np.zeros((n_groups, 3))
+    if ok.any():
+        models[ok] = np.linalg.solve(normal[ok], rhs[ok][..., None])[..., 0]
+    return models, ok
+
+
 def ransac_affine(u: np.ndarray, v: np.ndarray, w: np.ndarray, band: float, iterations: int,
                   rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray] | None:
     """Best affine disparity model of the points by RANSAC, refined on its inliers.
@@ -169,11 +209,32 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
 
     flat_valid = np.flatnonzero(valid.ravel())
     region = segmentation.labels.ravel()[flat_valid]
-    order = np.argsort(region, kind="stable")
+    # Labels fit 16 bits in practice, where numpy's stable sort is a radix sort.
+    order = np.argsort(region.astype(np.int16) if segmentation.n_regions < 2**15 else region, kind="stable")
     flat_valid, region = flat_valid[order], region[order]
     starts = np.flatnonzero(np.r_[True, region[1:] != region[:-1]])
     ends = np.r_[starts[1:], len(region)]
     u_all, v_all, w_all = u_img.ravel(), v_img.ravel(), disparity.ravel()
+
+    # RANSAC's first hypothesis for every region is the least-squares plane of
+    # all its samples, computed for all regions at once: a region the
+    # segmentation got right (most of them) is one plane, and keeps it when
+    # the fit (refined on its inliers) explains ``region_fit_fraction`` of it.
+    # The others, and what the fit leaves over, are split by RANSAC.
+    n_regions = int(region.max()) + 1 if len(region) else 0
+    u_v, v_v, w_v = u_all[flat_valid], v_all[flat_valid], w_all[flat_valid]
+    step = slice(None, None, 4)  # the hypothesis is fitted on every 4th sample, tested on all
+    region_s, u_s, v_s, w_s = region[step], u_v[step], v_v[step], w_v[step]
+    inlier_s = np.ones(len(region_s), bool)
+    for _ in range(2):
+        models, fitted = fit_affine_groups(region_s, u_s, v_s, w_s, n_regions, inlier_s)
+        m = models[region_s]
+        inlier_s = np.abs(m[:, 0] * u_s + m[:, 1] * v_s + m[:, 2] - w_s) < band
+    m = models[region]
+    inlier = (np.abs(m[:, 0] * u_v + m[:, 1] * v_v + m[:, 2] - w_v) < band) & fitted[region]
+    size = np.bincount(region, minlength=n_regions)
+    inlier_count = np.bincount(region, weights=inlier, minlength=n_regions)
+    accepted = fitted & (inlier_count >= np.maximum(config.min_points, config.region_fit_fraction * size))
 
     segment_pixels: list[np.ndarray] = []
     segment_models: list[np.ndarray] = []
@@ -181,7 +242,14 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
         if end - start < config.min_points:
             continue
         pixels = flat_valid[start:end]
-        for _ in range(config.max_planes_per_region):
+        splits = config.max_planes_per_region
+        label = region[start]
+        if accepted[label]:
+            taken = inlier[start:end]
+            segment_pixels.append(pixels[taken])
+            segment_models.append(models[label])
+            pixels, splits = pixels[~taken], splits - 1
+        for _ in range(splits):
             if len(pixels) < config.min_points:
                 break
             found = ransac_affine(u_all[pixels], v_all[pixels], w_all[pixels], band, config.ransac_iterations, rng)
@@ -197,12 +265,14 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     segment_labels = np.full(h * w, -1, np.int32)
     for k, pixels in enumerate(segment_pixels):
         segment_labels[pixels] = k
-    groups = _merge_coplanar(segment_pixels, segment_models, u_all, v_all, w_all, band, config, rng)
+    groups, group_models = _merge_coplanar(segment_pixels, segment_models, u_all, v_all, w_all, band, config, rng)
 
-    sized = sorted(groups, key=lambda g: -sum(len(segment_pixels[k]) for k in g))
+    by_size = sorted(range(len(groups)), key=lambda g: -sum(len(segment_pixels[k]) for k in groups[g]))
+    sized = [groups[g] for g in by_size]
     group_pixels = [np.concatenate([segment_pixels[k] for k in members]) for members in sized]
-    extra = _absorb_small_regions(segment_labels, flat_valid, region, starts, ends, group_pixels,
-                                  u_all, v_all, w_all, band, config)
+    extra = _absorb_small_regions(segment_labels, flat_valid, region, starts, ends,
+                                  np.array([group_models[g] for g in by_size]).reshape(-1, 3),
+                                  u_all, v_all, w_all, band)
     planes, labels = [], np.full(h * w, -1, np.int32)
     segment_plane = np.zeros(len(segment_pixels), np.int32)
     for index, members in enumerate(sized):
@@ -216,64 +286,85 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     return PlaneSet(tuple(planes), labels.reshape(h, w), segment_labels.reshape(h, w), segment_plane, band)
 
 
+def _padded_samples(pixels: list[np.ndarray], count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """(S, count) pixel indices drawn from each array (repeats fill small ones), and (S,) sizes."""
+    sizes = np.array([len(p) for p in pixels], np.int64)
+    picks = (rng.random((len(pixels), count)) * np.maximum(sizes, 1)[:, None]).astype(np.int64)
+    offsets = np.r_[0, np.cumsum(sizes)[:-1]]
+    flat = np.concatenate(pixels) if pixels else np.zeros(0, np.int64)
+    return (flat[offsets[:, None] + picks] if len(flat) else picks), sizes
+
+
 def _merge_coplanar(pixels: list[np.ndarray], models: list[np.ndarray], u, v, w, band: float,
-                    config: PlanesConfig, rng: np.random.Generator) -> list[list[int]]:
-    """Greedy merging: the largest group absorbs every segment its plane explains."""
+                    config: PlanesConfig, rng: np.random.Generator,
+                    samples_per_segment: int = 96) -> tuple[list[list[int]], list[np.ndarray]]:
+    """Greedy merging: the largest unmerged segment's plane absorbs every segment it explains.
+
+    Each segment is represented by a fixed number of its pixels, so one seed's
+    test against all remaining segments is a single array operation; after
+    absorbing, the plane is refitted on all members' samples and the test
+    repeated until nothing more joins. Returns the groups (segment indices)
+    and each group's model fitted on those samples.
+    """
     n = len(pixels)
+    if n == 0:
+        return [], []
     cos_limit = np.cos(np.radians(config.merge_angle_deg))
-    normals = np.array([plane_from_model(m)[0] for m in models]).reshape(-1, 3)
-    samples = [p if len(p) <= 600 else p[rng.choice(len(p), 600, replace=False)] for p in pixels]
-    order = sorted(range(n), key=lambda k: -len(pixels[k]))
+    model_array = np.array(models, np.float64).reshape(-1, 3)
+    normals = -model_array / np.linalg.norm(model_array, axis=1, keepdims=True)
+    sample, sizes = _padded_samples(pixels, samples_per_segment, rng)
+    su, sv, sw = u[sample], v[sample], w[sample]  # (S, K)
+    order = np.argsort(-sizes, kind="stable")
     assigned = np.zeros(n, bool)
-    groups = []
     tolerance = config.merge_residual_sigmas * band / max(config.inlier_sigmas, 1e-9)
+    groups, group_models = [], []
     for seed_index in order:
         if assigned[seed_index]:
             continue
-        members = [seed_index]
         assigned[seed_index] = True
-        model = models[seed_index]
-        normal = normals[seed_index]
-        for other in order:
-            if assigned[other] or float(normals[other] @ normal) < cos_limit:
-                continue
-            s = samples[other]
-            residual = np.abs(u[s] * model[0] + v[s] * model[1] + model[2] - w[s])
-            if np.median(residual) > tolerance or np.mean(residual < band) < 0.8:
-                continue
-            members.append(other)
-            assigned[other] = True
-            joined = np.concatenate([samples[k] for k in members])
-            model = fit_affine(u[joined], v[joined], w[joined])
-            normal = plane_from_model(model)[0]
+        members = [int(seed_index)]
+        model, normal = model_array[seed_index], normals[seed_index]
+        while True:
+            open_ = np.flatnonzero(~assigned & (normals @ normal >= cos_limit))
+            if len(open_) == 0:
+                break
+            residual = np.abs(su[open_] * model[0] + sv[open_] * model[1] + model[2] - sw[open_])
+            joins = open_[(np.median(residual, axis=1) <= tolerance) & ((residual < band).mean(axis=1) >= 0.8)]
+            if len(joins) == 0:
+                break
+            assigned[joins] = True
+            members += joins.tolist()
+            model = fit_affine(su[members].ravel(), sv[members].ravel(), sw[members].ravel())
+            normal = -model / np.linalg.norm(model)
         groups.append(members)
-    return groups
+        group_models.append(model)
+    return groups, group_models
 
 
-def _absorb_small_regions(segment_labels, flat_valid, region, starts, ends, group_pixels, u, v, w, band,
-                          config: PlanesConfig, fraction: float = 0.8) -> dict[int, list[np.ndarray]]:
+def _absorb_small_regions(segment_labels, flat_valid, region, starts, ends, models: np.ndarray, u, v, w,
+                          band: float, fraction: float = 0.8, samples_per_region: int = 32,
+                          ) -> dict[int, list[np.ndarray]]:
     """Regions too small for RANSAC of their own join the extended plane that explains them.
 
     Textured surfaces (a wooden floor) break into many small regions; each is
-    tested as a whole against the merged planes and adopted by the one that
-    puts at least ``fraction`` of its samples inside the band, so the plane
-    keeps the segmentation's edges.
+    tested as a whole (on a fixed number of its pixels) against the merged
+    planes and adopted by the one that puts at least ``fraction`` of its
+    samples inside the band, so the plane keeps the segmentation's edges.
     """
-    if not group_pixels:
+    if len(models) == 0:
         return {}
-    models = []
-    for pixels in group_pixels:
-        models.append(fit_affine(u[pixels], v[pixels], w[pixels]) if len(pixels) >= 3 else np.zeros(3))
-    models = np.array(models)
+    free = segment_labels[flat_valid] < 0
+    pieces = [flat_valid[start:end][free[start:end]] for start, end in zip(starts, ends)]
+    pieces = [p for p in pieces if len(p) >= 10]
+    if not pieces:
+        return {}
+    sample, _ = _padded_samples(pieces, samples_per_region, np.random.default_rng(0))
+    su, sv, sw = u[sample], v[sample], w[sample]  # (R, K)
+    share = np.empty((len(pieces), len(models)))
+    for g, model in enumerate(models):
+        share[:, g] = (np.abs(su * model[0] + sv * model[1] + model[2] - sw) < band).mean(axis=1)
+    best = np.argmax(share, axis=1)
     extra: dict[int, list[np.ndarray]] = {}
-    for start, end in zip(starts, ends):
-        pixels = flat_valid[start:end]
-        pixels = pixels[segment_labels[pixels] < 0]
-        if len(pixels) < 10:
-            continue
-        residual = np.abs(models @ np.stack([u[pixels], v[pixels], np.ones(len(pixels))]) - w[pixels])
-        share = (residual < band).mean(axis=1)
-        best = int(np.argmax(share))
-        if share[best] >= fraction:
-            extra.setdefault(best, []).append(pixels)
+    for r in np.flatnonzero(share[np.arange(len(pieces)), best] >= fraction):
+        extra.setdefault(int(best[r]), []).append(pieces[r])
     return extra

@@ -74,11 +74,15 @@ class Segmentation:
 
 def colour_embedding(rgb: np.ndarray) -> np.ndarray:
     """(H, W, 3) uint8 RGB -> (H, W, 3) float32 HSV cone (S cos H, S sin H, V), in [-1, 1]."""
-    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV_FULL).astype(np.float32)
-    hue = hsv[..., 0] * np.float32(2 * np.pi / 256)
-    sat = hsv[..., 1] / np.float32(255)
-    val = hsv[..., 2] / np.float32(255)
-    return np.stack([sat * np.cos(hue), sat * np.sin(hue), val], axis=-1)
+    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV_FULL)
+    hue = hsv[..., 0]
+    sat = hsv[..., 1] * np.float32(1 / 255)
+    angle = np.arange(256, dtype=np.float32) * np.float32(2 * np.pi / 256)
+    out = np.empty(hsv.shape, np.float32)
+    np.multiply(sat, np.cos(angle)[hue], out=out[..., 0])
+    np.multiply(sat, np.sin(angle)[hue], out=out[..., 1])
+    np.multiply(hsv[..., 2], np.float32(1 / 255), out=out[..., 2])
+    return out
 
 
 def detect_edges(rgb: np.ndarray, config: SegmentationConfig) -> np.ndarray:
@@ -359,14 +363,11 @@ def _merge_rounds(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length
                                       np.maximum(component[a[keep]], component[b[keep]]), L[keep], E[keep], count)
 
     def cheapest(cost: np.ndarray, from_mask: np.ndarray) -> np.ndarray:
-        """Edge index of each masked region's cheapest edge."""
-        ends = np.concatenate([a, b])
-        edge = np.concatenate([np.arange(len(a))] * 2)
-        keep = from_mask[ends]
-        ends, edge = ends[keep], edge[keep]
-        order = np.lexsort((cost[edge], ends))
-        ends, edge = ends[order], edge[order]
-        return edge[np.r_[True, ends[1:] != ends[:-1]]] if len(ends) else edge
+        """Edge index of each masked region's cheapest edge (ties: all of them)."""
+        lowest = np.full(len(size), np.inf)
+        np.minimum.at(lowest, a, cost)
+        np.minimum.at(lowest, b, cost)
+        return np.flatnonzero((from_mask[a] & (cost == lowest[a])) | (from_mask[b] & (cost == lowest[b])))
 
     for _ in range(max_rounds):
         if len(a) == 0:

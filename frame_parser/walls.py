@@ -85,23 +85,33 @@ class WallSet:
 
 
 def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet, frame: ManhattanFrame,
-               config: WallsConfig) -> WallSet:
-    """Walls and their segments (Sec. II-D), plus the backdrop (Sec. II-C)."""
+               config: WallsConfig, points_c: np.ndarray | None = None) -> WallSet:
+    """Walls and their segments (Sec. II-D), plus the backdrop (Sec. II-C).
+
+    ``points_c`` (H, W, 3), the back-projected depth, is computed if not given.
+    """
     h, w = depth_m.shape
     labels = np.full((h, w), -1, np.int32)
     if not frame.found:
         return WallSet((), labels)
-    points_m = intrinsics.backproject(depth_m) @ frame.camera_from_manhattan  # (H, W, 3)
+    if points_c is None:
+        points_c = intrinsics.backproject(depth_m)
+    points_m = points_c @ frame.camera_from_manhattan  # (H, W, 3)
     height = frame.camera_height_m
 
-    pieces = []  # (axis, position, plane index, pixel mask)
-    for k, plane in enumerate(planes.planes):
+    # Pixels of every plane at once: one sort of the plane labels, then slices.
+    flat_labels = planes.labels.ravel()
+    order = np.argsort(flat_labels.astype(np.int16) if len(planes.planes) < 2**15 else flat_labels, kind="stable")
+    bounds = np.searchsorted(flat_labels[order], np.arange(len(planes.planes) + 1))
+    flat_points = points_m.reshape(-1, 3)
+    pieces = []  # (axis, position, plane index, pixel indices, coordinates)
+    for k in range(len(planes.planes)):
         axis = int(frame.plane_axis[k])
         if axis not in (AXIS_X, AXIS_Y):
             continue
-        mask = planes.labels == k
-        coords = points_m[mask]
-        pieces.append((axis, float(np.median(coords[:, axis])), k, mask, coords))
+        pixels = order[bounds[k]:bounds[k + 1]]
+        coords = flat_points[pixels]
+        pieces.append((axis, float(np.median(coords[:, axis])), k, pixels, coords))
     pieces.sort(key=lambda p: -len(p[4]))
     groups: list[list] = []
     for piece in pieces:
@@ -124,7 +134,9 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         if z1 - z0 < config.min_height_m or z1 < config.min_top_m or r1 - r0 < config.min_width_m:
             continue
         position = float(np.median(coords[:, axis]))
-        mask = np.logical_or.reduce([p[3] for p in group])
+        mask = np.zeros(h * w, bool)
+        mask[np.concatenate([p[3] for p in group])] = True
+        mask = mask.reshape(h, w)
         if free_top_fraction(mask, depth_m, points_m, axis, position, config) > config.max_free_top_fraction:
             continue
         segments = wall_segments(run, config)

@@ -70,11 +70,16 @@ def horizontal_axes(camera_from_manhattan: np.ndarray) -> tuple[np.ndarray, np.n
     return forward, right
 
 
-def pixel_rays(intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarray, stride: int = 1) -> np.ndarray:
+def pixel_rays(intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarray, stride: int = 1,
+               dtype=np.float64) -> np.ndarray:
     """(H', W', 3) ray of every ``stride``-th pixel (z = 1 in the camera), Manhattan frame."""
     x_n, y_n = intrinsics.normalized_grid()
-    x_n, y_n = x_n[::stride, ::stride], y_n[::stride, ::stride]
-    return np.stack([x_n, y_n, np.ones_like(x_n)], axis=-1) @ camera_from_manhattan
+    u, v = x_n[0, ::stride].astype(dtype), y_n[::stride, 0].astype(dtype)
+    rotation = camera_from_manhattan.astype(dtype)
+    rays_m = np.empty((len(v), len(u), 3), dtype)
+    for k in range(3):  # (x_n, y_n, 1) @ R, separable in the row and the column
+        np.add((u * rotation[0, k])[None, :], (v * rotation[1, k] + rotation[2, k])[:, None], out=rays_m[..., k])
+    return rays_m
 
 
 def ray_angles(rays_m: np.ndarray, forward: np.ndarray, right: np.ndarray) -> np.ndarray:

@@ -101,18 +101,17 @@ def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, plane_labels: n
     """
     t = wall_depths(rays_m, walls)  # (n_w, H, W)
     valid = depth_m > 0
-    observed = np.where(valid, 1.0 / np.where(valid, depth_m, 1.0), 0.0)
-    with np.errstate(divide="ignore"):
-        predicted = 1.0 / t
-    residual = np.abs(predicted - observed[None])
-    residual[:, ~valid] = np.inf
+    observed = np.where(valid, 1.0 / np.where(valid, depth_m, 1.0), np.inf)  # no depth: agrees with nothing
+    with np.errstate(divide="ignore", invalid="ignore"):
+        residual = np.abs(1.0 / t - observed[None])
     # Orientation: a pixel on a fitted plane agrees only with walls of that plane's orientation.
     cos_limit = np.cos(np.radians(config.pixel_normal_deg))
     if planes.planes:
         plane_normals_m = np.array([p.normal_c for p in planes.planes]) @ frame.camera_from_manhattan
-        for j, wall in enumerate(walls.walls):
-            agrees = np.append(plane_normals_m @ wall.normal_m > cos_limit, True)  # index -1: no plane
-            residual[j][~agrees[plane_labels]] = np.inf
+        wall_normals_m = np.array([wall.normal_m for wall in walls.walls])
+        agrees = np.vstack([(plane_normals_m @ wall_normals_m.T > cos_limit),
+                            np.ones((1, len(walls.walls)), bool)])  # (P + 1, n_w); row -1: no plane
+        residual = np.where(np.moveaxis(agrees[plane_labels], -1, 0), residual, np.inf)
     best = np.argmin(residual, axis=0)
     best_residual = np.take_along_axis(residual, best[None], axis=0)[0]
     return np.where(best_residual < band, best, -1).astype(np.int32)
@@ -135,15 +134,11 @@ def interval_costs(theta: np.ndarray, inside: np.ndarray, penalty: np.ndarray, i
     legal : (n_i, n_w) bool
         Wall j lies in front of the camera over the whole of interval i.
     """
-    order = np.argsort(theta, kind="stable")
-    theta_sorted = theta[order]
-    cuts = np.searchsorted(theta_sorted, intervals.edges_rad, side="left")
-    cuts[-1] = len(theta_sorted)
-    zeros = np.zeros((len(inside), 1))
-    inside_cum = np.concatenate([zeros, np.cumsum(inside[:, order], axis=1)], axis=1)
-    penalty_cum = np.concatenate([zeros, np.cumsum(np.where(inside, penalty, 0.0)[:, order], axis=1)], axis=1)
-    n_in = (inside_cum[:, cuts[1:]] - inside_cum[:, cuts[:-1]]).T  # (n_i, n_w)
-    against = (penalty_cum[:, cuts[1:]] - penalty_cum[:, cuts[:-1]]).T
+    n_w, n_i = len(inside), intervals.n_intervals
+    interval = np.clip(np.searchsorted(intervals.edges_rad, theta, side="right") - 1, 0, n_i - 1)
+    cell = (np.arange(n_w)[:, None] * n_i + interval[None]).ravel()  # (wall, interval) of each pixel
+    n_in = np.bincount(cell, inside.ravel(), n_w * n_i).reshape(n_w, n_i).T  # (n_i, n_w)
+    against = np.bincount(cell, np.where(inside, penalty, 0.0).ravel(), n_w * n_i).reshape(n_w, n_i).T
     with np.errstate(invalid="ignore", divide="ignore"):
         mismatch = np.where(n_in > 0, against / n_in, 1.0)
     width = np.diff(intervals.edges_rad) / (intervals.fov_rad[1] - intervals.fov_rad[0])
@@ -276,18 +271,16 @@ def render_layout(intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: Wa
     depth = np.zeros((h, w), np.float32)
     if not layout.spans:
         return labels, depth
-    rays_m = pixel_rays(intrinsics, frame.camera_from_manhattan)
-    theta = ray_angles(rays_m, intervals.forward_m, intervals.right_m)
+    rays_m = pixel_rays(intrinsics, frame.camera_from_manhattan, dtype=np.float32)  # every pixel: single precision
+    theta = ray_angles(rays_m, intervals.forward_m.astype(np.float32), intervals.right_m.astype(np.float32))
     starts = np.array([s[0] for s in layout.spans])
     span = np.clip(np.searchsorted(starts, theta, side="right") - 1, 0, len(starts) - 1)
     wall_of_pixel = np.array([s[2] for s in layout.spans])[span]
-    t_wall = np.full((h, w), np.inf)
-    for j, wall in enumerate(walls.walls):
-        mask = wall_of_pixel == j
-        if mask.any():
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = wall.position_m / rays_m[..., wall.axis][mask]
-            t_wall[mask] = np.where(t > 1e-6, t, np.inf)
+    position = np.array([wall.position_m for wall in walls.walls], np.float32)[wall_of_pixel]
+    along = np.where(np.array([wall.axis for wall in walls.walls])[wall_of_pixel] == 0, rays_m[..., 0], rays_m[..., 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_wall = position / along
+    t_wall = np.where(t_wall > 1e-6, t_wall, np.float32(np.inf))
     height = frame.camera_height_m + t_wall * rays_m[..., 2]
     on_wall = np.isfinite(t_wall) & (height >= 0.0) & (height <= layout.ceiling_height_m)
     labels[on_wall] = (10 + wall_of_pixel[on_wall]).astype(np.uint16)

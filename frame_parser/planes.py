@@ -212,7 +212,7 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     # Labels fit 16 bits in practice, where numpy's stable sort is a radix sort.
     order = np.argsort(region.astype(np.int16) if segmentation.n_regions < 2**15 else region, kind="stable")
     flat_valid, region = flat_valid[order], region[order]
-    starts = np.flatnonzero(np.r_[True, region[1:] != region[:-1]])
+    starts = np.flatnonzero(np.r_[True, region[1:] != region[:-1]]) if len(region) else np.zeros(0, np.int64)
     ends = np.r_[starts[1:], len(region)]
     u_all, v_all, w_all = u_img.ravel(), v_img.ravel(), disparity.ravel()
 
@@ -230,8 +230,9 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
         models, fitted = fit_affine_groups(region_s, u_s, v_s, w_s, n_regions, inlier_s)
         m = models[region_s]
         inlier_s = np.abs(m[:, 0] * u_s + m[:, 1] * v_s + m[:, 2] - w_s) < band
-    m = models[region]
-    inlier = (np.abs(m[:, 0] * u_v + m[:, 1] * v_v + m[:, 2] - w_v) < band) & fitted[region]
+    present = region[starts]  # samples are sorted by region: expand per-region values by repetition
+    m = np.repeat(np.where(fitted[present, None], models[present], np.nan), ends - starts, axis=0)
+    inlier = np.abs(m[:, 0] * u_v + m[:, 1] * v_v + m[:, 2] - w_v) < band  # NaN (no fit) is never an inlier
     size = np.bincount(region, minlength=n_regions)
     inlier_count = np.bincount(region, weights=inlier, minlength=n_regions)
     accepted = fitted & (inlier_count >= np.maximum(config.min_points, config.region_fit_fraction * size))

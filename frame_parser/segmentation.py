@@ -127,7 +127,9 @@ def triangulation_vertices(edges: np.ndarray, config: SegmentationConfig) -> np.
         # Only where no edgel is near: a grid point next to an edge would cut across it.
         near = cv2.dilate(edges.astype(np.uint8), np.ones((2 * cell + 1, 2 * cell + 1), np.uint8))
         points.append(grid[near[grid[:, 1], grid[:, 0]] == 0])
-    return np.unique(np.concatenate(points).astype(np.float64), axis=0)
+    points = np.concatenate(points).astype(np.int64)
+    key = np.unique(points[:, 0] * h + points[:, 1])  # sorted by u, then v
+    return np.stack([key // h, key % h], axis=1).astype(np.float64)
 
 
 def triangulate(vertices_px: np.ndarray, size: tuple[int, int]) -> np.ndarray:
@@ -197,8 +199,9 @@ def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
 
     colour = colour_embedding(rgb).reshape(-1, 3).astype(np.float64)
     flat = triangle_of_pixel.ravel()
-    area = np.bincount(flat, minlength=n_tri).astype(np.float64)
-    colour_sum = np.stack([np.bincount(flat, colour[:, k], minlength=n_tri) for k in range(3)], axis=1)
+    pixel_count = np.bincount(flat, minlength=n_tri)
+    pixel_colour_sum = np.stack([np.bincount(flat, colour[:, k], minlength=n_tri) for k in range(3)], axis=1)
+    area, colour_sum = pixel_count.astype(np.float64), pixel_colour_sum.copy()
     # Slivers that own no pixel take the colour under their centroid.
     empty = area == 0
     if empty.any():
@@ -236,8 +239,10 @@ def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
     region_of_triangle = region_of_triangle.astype(np.int32)
     labels = region_of_triangle[triangle_of_pixel]
     n_regions = int(region_of_triangle.max()) + 1 if n_tri else 1
-    region_px = np.bincount(labels.ravel(), minlength=n_regions).astype(np.int64)
-    mean = np.stack([np.bincount(labels.ravel(), colour[:, k], minlength=n_regions) for k in range(3)], axis=1)
+    # Region statistics from the triangles' pixel sums (slivers' stand-in colours left out).
+    region_px = np.bincount(region_of_triangle, pixel_count, minlength=n_regions).astype(np.int64)
+    mean = np.stack([np.bincount(region_of_triangle, pixel_colour_sum[:, k], minlength=n_regions)
+                     for k in range(3)], axis=1)
     mean /= np.maximum(region_px, 1)[:, None]
     return Segmentation(labels.astype(np.int32), edges, vertices, triangles, region_of_triangle, mean, region_px)
 

@@ -111,7 +111,7 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             continue
         pixels = order[bounds[k]:bounds[k + 1]]
         coords = flat_points[pixels]
-        pieces.append((axis, float(np.median(coords[:, axis])), k, pixels, coords))
+        pieces.append((axis, float(np.median(coords[::3, axis])), k, pixels, coords))
     pieces.sort(key=lambda p: -len(p[4]))
     groups: list[list] = []
     for piece in pieces:
@@ -127,13 +127,13 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     for group in groups:
         axis = group[0][0]
         coords = np.concatenate([p[4] for p in group])
-        z = coords[:, 2] + height
-        z0, z1 = np.percentile(z, [2, 98])
+        # Extent and position from every 3rd point; the segments below use all of them.
+        z0, z1 = np.percentile(coords[::3, 2] + height, [2, 98])
         run = coords[:, 1 - axis]
-        r0, r1 = np.percentile(run, [1, 99])
+        r0, r1 = np.percentile(run[::3], [1, 99])
         if z1 - z0 < config.min_height_m or z1 < config.min_top_m or r1 - r0 < config.min_width_m:
             continue
-        position = float(np.median(coords[:, axis]))
+        position = float(np.median(coords[::3, axis]))
         mask = np.zeros(h * w, bool)
         mask[np.concatenate([p[3] for p in group])] = True
         mask = mask.reshape(h, w)

@@ -226,9 +226,10 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     step = slice(None, None, 4)  # the hypothesis is fitted on every 4th sample, tested on all
     region_s, u_s, v_s, w_s = region[step], u_v[step], v_v[step], w_v[step]
     inlier_s = np.ones(len(region_s), bool)
+    present_s, count_s = np.unique(region_s, return_counts=True)
     for _ in range(2):
         models, fitted = fit_affine_groups(region_s, u_s, v_s, w_s, n_regions, inlier_s)
-        m = models[region_s]
+        m = np.repeat(models[present_s], count_s, axis=0)
         inlier_s = np.abs(m[:, 0] * u_s + m[:, 1] * v_s + m[:, 2] - w_s) < band
     present = region[starts]  # samples are sorted by region: expand per-region values by repetition
     m = np.repeat(np.where(fitted[present, None], models[present], np.nan), ends - starts, axis=0)
@@ -278,8 +279,9 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     segment_plane = np.zeros(len(segment_pixels), np.int32)
     for index, members in enumerate(sized):
         pixels = np.concatenate([group_pixels[index], *extra.get(index, [])])
-        model = fit_affine(u_all[pixels], v_all[pixels], w_all[pixels])
-        residual = u_all[pixels] * model[0] + v_all[pixels] * model[1] + model[2] - w_all[pixels]
+        fit = pixels[::2] if len(pixels) >= 2 * config.min_points else pixels  # every 2nd pixel is plenty
+        model = fit_affine(u_all[fit], v_all[fit], w_all[fit])
+        residual = u_all[fit] * model[0] + v_all[fit] * model[1] + model[2] - w_all[fit]
         normal, offset = plane_from_model(model)
         planes.append(Plane(normal, offset, model, int(len(pixels)), float(np.sqrt(np.mean(residual**2)))))
         labels[pixels] = index

@@ -400,6 +400,9 @@ def _aggregate_edges(a, b, length, edge_length, n):
     if len(a) == 0:
         return a, b, length, edge_length
     keys = a.astype(np.int64) * n + b
-    unique, inverse = np.unique(keys, return_inverse=True)
+    order = np.argsort(keys)
+    keys = keys[order]
+    first = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
+    unique = keys[first]
     return (unique // n).astype(np.int64), (unique % n).astype(np.int64), \
-        np.bincount(inverse, length, len(unique)), np.bincount(inverse, edge_length, len(unique))
+        np.add.reduceat(length[order], first), np.add.reduceat(edge_length[order], first)

@@ -96,22 +96,23 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         return WallSet((), labels)
     if points_c is None:
         points_c = intrinsics.backproject(depth_m)
-    points_m = points_c @ frame.camera_from_manhattan  # (H, W, 3)
+    rotation = frame.camera_from_manhattan
     height = frame.camera_height_m
+    step = 2  # wall statistics from every 2nd pixel of a plane (its label mask keeps all of them)
 
     # Pixels of every plane at once: one sort of the plane labels, then slices.
     flat_labels = planes.labels.ravel()
     order = np.argsort(flat_labels.astype(np.int16) if len(planes.planes) < 2**15 else flat_labels, kind="stable")
     bounds = np.searchsorted(flat_labels[order], np.arange(len(planes.planes) + 1))
-    flat_points = points_m.reshape(-1, 3)
+    flat_points_c = points_c.reshape(-1, 3)
     pieces = []  # (axis, position, plane index, pixel indices, coordinates)
     for k in range(len(planes.planes)):
         axis = int(frame.plane_axis[k])
         if axis not in (AXIS_X, AXIS_Y):
             continue
         pixels = order[bounds[k]:bounds[k + 1]]
-        coords = flat_points[pixels]
-        pieces.append((axis, float(np.median(coords[::3, axis])), k, pixels, coords))
+        coords = flat_points_c[pixels[::step]] @ rotation  # (N / step, 3), Manhattan frame
+        pieces.append((axis, float(np.median(coords[:, axis])), k, pixels, coords))
     pieces.sort(key=lambda p: -len(p[4]))
     groups: list[list] = []
     for piece in pieces:
@@ -127,25 +128,24 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     for group in groups:
         axis = group[0][0]
         coords = np.concatenate([p[4] for p in group])
-        # Extent and position from every 3rd point; the segments below use all of them.
-        z0, z1 = np.percentile(coords[::3, 2] + height, [2, 98])
+        z0, z1 = np.percentile(coords[:, 2] + height, [2, 98])
         run = coords[:, 1 - axis]
-        r0, r1 = np.percentile(run[::3], [1, 99])
+        r0, r1 = np.percentile(run, [1, 99])
         if z1 - z0 < config.min_height_m or z1 < config.min_top_m or r1 - r0 < config.min_width_m:
             continue
-        position = float(np.median(coords[::3, axis]))
+        position = float(np.median(coords[:, axis]))
         mask = np.zeros(h * w, bool)
         mask[np.concatenate([p[3] for p in group])] = True
         mask = mask.reshape(h, w)
-        if free_top_fraction(mask, depth_m, points_m, axis, position, config) > config.max_free_top_fraction:
+        if free_top_fraction(mask, depth_m, points_c, rotation, axis, position, config) > config.max_free_top_fraction:
             continue
-        segments = wall_segments(run, config)
+        segments = wall_segments(run, config, weight=step)
         if not segments:
             continue
         index = len(walls)
         labels[mask] = index
         walls.append(Wall(index, axis, position, segments, False, tuple(sorted(p[2] for p in group)),
-                          (float(z0), float(z1)), int(len(coords))))
+                          (float(z0), float(z1)), int(sum(len(p[3]) for p in group))))
     x0, x1, y0, y1 = frame.backdrop_m
     top = frame.ceiling_height_m or height
     for axis, position in ((AXIS_X, x0), (AXIS_X, x1), (AXIS_Y, y0), (AXIS_Y, y1)):
@@ -155,13 +155,16 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     return WallSet(tuple(walls), labels)
 
 
-def wall_segments(run_m: np.ndarray, config: WallsConfig) -> tuple[tuple[float, float], ...]:
-    """Contiguous stretches of positions along a wall (histogram, small gaps closed)."""
+def wall_segments(run_m: np.ndarray, config: WallsConfig, weight: float = 1.0) -> tuple[tuple[float, float], ...]:
+    """Contiguous stretches of positions along a wall (histogram, small gaps closed).
+
+    ``weight``: pixels each position stands for (the positions may be a sample).
+    """
     if len(run_m) == 0:
         return ()
     lo = np.floor(run_m.min() / config.bin_m)
     bins = (np.floor(run_m / config.bin_m) - lo).astype(np.int64)
-    occupied = np.bincount(bins) >= config.min_bin_points
+    occupied = np.bincount(bins) * weight >= config.min_bin_points
     segments = []
     gap_bins = int(round(config.max_gap_m / config.bin_m))
     start, last = None, None
@@ -183,8 +186,8 @@ def wall_segments(run_m: np.ndarray, config: WallsConfig) -> tuple[tuple[float, 
     return tuple(out)
 
 
-def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_m: np.ndarray, axis: int, position: float,
-                      config: WallsConfig, band_px: tuple[int, int] = (3, 10)) -> float:
+def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_c: np.ndarray, camera_from_manhattan: np.ndarray,
+                      axis: int, position: float, config: WallsConfig, band_px: tuple[int, int] = (3, 10)) -> float:
     """Share of a plane's image columns in which we see over its top edge.
 
     In each column the plane occupies, the pixels 3 to 10 rows above its
@@ -208,7 +211,8 @@ def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_m: np.ndarra
     rows = top[examined][None, :] - np.arange(near, far + 1)[:, None]  # (band, C)
     depth = depth_m[rows, cols[None, :]]
     # Depth of the plane itself along those rays: (distance to the plane) scaled per ray.
-    along = points_m[rows, cols[None, :], axis] / np.where(depth > 0, depth, 1.0)  # ray component per unit depth
+    along_c = points_c[rows, cols[None, :]] @ camera_from_manhattan[:, axis]
+    along = along_c / np.where(depth > 0, depth, 1.0)  # ray component per unit depth
     with np.errstate(divide="ignore", invalid="ignore"):
         plane_depth = position / along
     behind = (depth > 0) & (depth > plane_depth + config.free_top_margin_m) & (plane_depth > 0)

@@ -109,7 +109,7 @@ class PlanesConfig:
     """Floor of the inlier band in disparity, 1/m (keeps clean synthetic or real depth from over-splitting)."""
     region_fit_fraction: float = 0.9
     """A region whose least-squares plane (refined on its inliers) explains this share of its samples
-    keeps that plane without RANSAC (1 sends every region to RANSAC)."""
+    keeps that plane without RANSAC (a value over 1 sends every region to RANSAC)."""
     max_planes_per_region: int = 4
     """Recursive splits of one region's points into planar parts."""
     merge_angle_deg: float = 6.0

@@ -94,12 +94,15 @@ def wall_depths(rays_m: np.ndarray, walls: WallSet) -> np.ndarray:
 
 
 def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, plane_labels: np.ndarray, planes: PlaneSet,
-                        frame: ManhattanFrame, walls: WallSet, config: LayoutConfig, band: float) -> np.ndarray:
+                        frame: ManhattanFrame, walls: WallSet, config: LayoutConfig, band: float,
+                        t: np.ndarray | None = None) -> np.ndarray:
     """(...) int32: the wall that best explains each pixel's disparity and orientation, -1 if none.
 
-    ``depth_m``, ``rays_m`` (..., 3) and ``plane_labels`` cover the same pixels (all, or a sample).
+    ``depth_m``, ``rays_m`` (..., 3) and ``plane_labels`` cover the same pixels (all, or a sample);
+    ``t`` (n_w, ...), the rays' depths to the walls, is computed if not given.
     """
-    t = wall_depths(rays_m, walls)  # (n_w, H, W)
+    if t is None:
+        t = wall_depths(rays_m, walls)  # (n_w, ...)
     valid = depth_m > 0
     observed = np.where(valid, 1.0 / np.where(valid, depth_m, 1.0), np.inf)  # no depth: agrees with nothing
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -224,14 +227,15 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     stride = max(config.pixel_stride, 1)
     sampled_rays = pixel_rays(intrinsics, rotation, stride)
     sampled_depth = depth_m[::stride, ::stride]
+    t_image = wall_depths(sampled_rays, walls)  # (n_w, H', W')
     sampled_wall = best_wall_per_pixel(sampled_depth, sampled_rays, planes.labels[::stride, ::stride], planes, frame,
-                                       walls, config, band)
+                                       walls, config, band, t_image)
     h, w = depth_m.shape
     pixel_wall = np.repeat(np.repeat(sampled_wall, stride, axis=0), stride, axis=1)[:h, :w]
     ceiling = model_ceiling(frame, walls, config)
     sampled_rays = sampled_rays.reshape(-1, 3)
     theta = ray_angles(sampled_rays, intervals.forward_m, intervals.right_m)
-    t = wall_depths(sampled_rays, walls)  # (n_w, N)
+    t = t_image.reshape(len(walls.walls), -1)  # (n_w, N)
     height = frame.camera_height_m + t * sampled_rays[:, 2][None]
     inside = np.isfinite(t) & (height >= 0.0) & (height <= ceiling)
     sampled_depth = sampled_depth.ravel().astype(np.float64)

@@ -11,6 +11,11 @@ region's depth samples go to RANSAC, which recursively splits them into
 planar parts (the segmentation suggests good groupings, so few hypotheses
 are needed); then coplanar segments are merged greedily into extended planes.
 
+Ours, for speed (``planes.region_fit_fraction``; a value over 1 restores pure RANSAC):
+the first hypothesis of every region is its least-squares plane, fitted for
+all regions at once from per-region sums; a region it explains keeps it, and
+only the rest (and what the fit leaves over) go through RANSAC.
+
 The inlier band is a multiple of the sensor's disparity noise: with
 sigma_Z = k Z^2, sigma_w = sigma_Z / Z^2 = k, the same at every depth.
 """
@@ -223,7 +228,7 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     # The others, and what the fit leaves over, are split by RANSAC.
     n_regions = int(region.max()) + 1 if len(region) else 0
     u_v, v_v, w_v = u_all[flat_valid], v_all[flat_valid], w_all[flat_valid]
-    step = slice(None, None, 4)  # the hypothesis is fitted on every 4th sample, tested on all
+    step = slice(None, None, 8)  # the hypothesis is fitted on every 8th sample, tested on all
     region_s, u_s, v_s, w_s = region[step], u_v[step], v_v[step], w_v[step]
     inlier_s = np.ones(len(region_s), bool)
     present_s, count_s = np.unique(region_s, return_counts=True)

@@ -93,6 +93,117 @@ class SimulationConfig:
 
 
 @dataclass(frozen=True)
+class OdometryConfig:
+    """Frame-to-frame RGB-D odometry (Open3D's multi-scale tensor odometry)."""
+
+    method: str = "point_to_plane"
+    """'point_to_plane' (depth only), 'hybrid' (depth and intensity) or 'intensity'."""
+    scale: float = 0.5
+    """Images are resized by this factor before tracking (0.5: 320 x 240 from VGA)."""
+    iterations: tuple[int, ...] = (10, 5, 3)
+    """Gauss-Newton iterations per pyramid level, in Open3D's order (its default)."""
+    depth_max_m: float = 4.0
+    """Depth beyond this is ignored (the sensor's reliable range), m."""
+    depth_outlier_m: float = 0.07
+    """Correspondences whose depths differ by more are outliers, m."""
+    min_fitness: float = 0.25
+    """Share of pixels with a correspondence below which tracking counts as lost."""
+
+
+@dataclass(frozen=True)
+class KeyframeConfig:
+    """When a tracked frame becomes a keyframe (parsed and put in the graph)."""
+
+    min_translation_m: float = 0.25
+    """Camera travel since the last keyframe that makes a new one, m."""
+    min_rotation_deg: float = 12.0
+    """... or rotation since the last keyframe, degrees."""
+    max_gap_frames: int = 30
+    """... or this many frames since the last keyframe."""
+
+
+@dataclass(frozen=True)
+class GraphConfig:
+    """Noise models of the factor graph (1-sigma values, physical units)."""
+
+    odometry_rotation_rad: float = 0.01
+    """Rotation error of one keyframe-to-keyframe odometry link, rad (about 0.6 deg)."""
+    odometry_translation_m: float = 0.02
+    """Translation error of one odometry link, m."""
+    lost_factor: float = 20.0
+    """An odometry link whose tracking failed gets its sigmas multiplied by this."""
+    wall_normal_rad: float = 0.03
+    """Direction error of a wall the parser measured, rad (about 2 deg)."""
+    wall_distance_m: float = 0.03
+    """Distance error of a measured wall at 1 m, m ..."""
+    wall_distance_per_m2: float = 0.003
+    """... growing with the square of the distance (the Kinect's depth error), m per m^2."""
+    floor_normal_rad: float = 0.01
+    """Direction error of the measured floor, rad (large, well-fitted plane)."""
+    floor_distance_m: float = 0.02
+    """Camera height error from the floor plane, m."""
+    manhattan_rad: float = 0.005
+    """How far a wall's (or the floor's) normal may leave its Manhattan axis, rad."""
+    huber_k: float = 1.345
+    """Huber threshold of the wall and floor factors, in sigmas (95 % efficiency)."""
+    prior_rotation_rad: float = 0.001
+    """The first keyframe's pose prior (it defines the world frame), rad ..."""
+    prior_translation_m: float = 0.001
+    """... and m."""
+    relinearize_threshold: float = 0.01
+    """iSAM2 relinearization threshold."""
+
+
+@dataclass(frozen=True)
+class AssociationConfig:
+    """Matching an observed wall to a wall landmark."""
+
+    axis_tolerance_deg: float = 20.0
+    """An observed wall whose world normal is farther than this from every Manhattan axis is dropped, deg."""
+    offset_gate_m: float = 0.3
+    """Largest offset difference between an observation and its landmark, m."""
+    gap_gate_m: float = 1.5
+    """Largest gap along the wall between an observation's extent and its landmark's, m."""
+    merge_offset_m: float = 0.1
+    """Landmarks with the same normal this close (and touching extents) are one wall, m."""
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    """From wall landmarks to the floor plan."""
+
+    min_keyframes: int = 2
+    """A wall appears in the plan when at least this many keyframes observed it."""
+    max_range_m: float = 5.0
+    """Wall extents from the layout are trusted up to this distance from the camera, m."""
+    close_gap_m: float = 0.25
+    """Gaps in a wall's extent narrower than this are closed, m."""
+    min_segment_m: float = 0.2
+    """Shorter wall pieces are dropped, m."""
+    corner_snap_m: float = 0.5
+    """A wall end this close to the line of a perpendicular wall is extended or trimmed to the corner, m."""
+    door_width_m: tuple[float, float] = (0.6, 1.4)
+    """A gap of this width inside a wall (or between its piece and a corner) is a door, m."""
+    grid_m: float = 0.05
+    """Cell size of the free-space grid rooms are cut from, m."""
+    min_room_area_m2: float = 1.0
+    """Smaller free-space pieces are not rooms, m^2."""
+    min_walled_fraction: float = 0.6
+    """A room's outline runs along walls for at least this share (floor seen through a door is not a room)."""
+
+
+@dataclass(frozen=True)
+class MapperConfig:
+    """Sequence mapping: odometry, keyframes, the factor graph, association, the plan."""
+
+    odometry: OdometryConfig = field(default_factory=OdometryConfig)
+    keyframes: KeyframeConfig = field(default_factory=KeyframeConfig)
+    graph: GraphConfig = field(default_factory=GraphConfig)
+    association: AssociationConfig = field(default_factory=AssociationConfig)
+    plan: PlanConfig = field(default_factory=PlanConfig)
+
+
+@dataclass(frozen=True)
 class Config:
     """Everything configurable, one section per concern."""
 
@@ -102,6 +213,7 @@ class Config:
     sources: SourceConfig = field(default_factory=SourceConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
     parser: ParserConfig = field(default_factory=ParserConfig)
+    mapper: MapperConfig = field(default_factory=MapperConfig)
 
 
 def load_config(path: str | Path | None = None) -> Config:
@@ -131,5 +243,6 @@ def write_resolved(config: Config, out_dir: str | Path) -> Path:
     return path
 
 
-__all__ = ["CameraConfig", "Config", "ConfigError", "SimulationConfig", "SourceConfig",
+__all__ = ["AssociationConfig", "CameraConfig", "Config", "ConfigError", "GraphConfig", "KeyframeConfig",
+           "MapperConfig", "OdometryConfig", "PlanConfig", "SimulationConfig", "SourceConfig",
            "load_config", "write_resolved"]

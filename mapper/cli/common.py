@@ -83,3 +83,22 @@ class Progress:
         if done >= total:
             self.stream.write("\n")
         self.stream.flush()
+
+
+def start_run(args):
+    """The shared start of a subcommand over a source: checked --every/--limit, the config, the source,
+    the output folder (with ``config.resolved.toml``), and how many frames will be used.
+
+    Returns
+    -------
+    (config, source, out, total)
+    """
+    from mapper.config import write_resolved
+
+    check_every_limit(args)
+    config = load(args)
+    source = open_from_args(args, config)
+    out = prepare_out_dir(args.out)
+    write_resolved(config, out)
+    total = len(range(0, len(source), args.every))
+    return config, source, out, (min(total, args.limit) if args.limit else total)

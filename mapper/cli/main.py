@@ -16,6 +16,8 @@ SUBCOMMANDS = {
     "demo": ("mapper.cli.demo", "run the main job on the embedded synthetic building"),
     "simulate": ("mapper.cli.simulate", "render a synthetic building into a TUM-format folder with ground truth"),
     "parse": ("mapper.cli.parse", "parse every frame with Taylor & Cowley's method: walls, intervals, 2.5D layout"),
+    "map": ("mapper.cli.map", "fuse every keyframe's walls in a GTSAM factor graph into one floor plan"),
+    "eval": ("mapper.cli.eval", "score a map against ground truth: ATE, wall precision / recall / F1, room IoU"),
     "eval-frames": ("mapper.cli.eval_frames", "score parsed frames against synthetic ground truth (pixel accuracy, the paper's count)"),
     "info": ("mapper.cli.info", "describe a recording: frames, resolution, intrinsics, depth scale, ground truth"),
 }

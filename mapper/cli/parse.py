@@ -19,17 +19,10 @@ def run(args) -> int:
 
     from frame_parser.output import write_parse
     from frame_parser.pipeline import STAGES, parse_frame
-    from mapper.cli.common import Progress, check_every_limit, load, open_from_args, prepare_out_dir
-    from mapper.config import write_resolved
+    from mapper.cli.common import Progress, start_run
     from mapper.sources import frame_name
 
-    check_every_limit(args)
-    config = load(args)
-    source = open_from_args(args, config)
-    out = prepare_out_dir(args.out)
-    write_resolved(config, out)
-    total = len(range(0, len(source), args.every))
-    total = min(total, args.limit) if args.limit else total
+    config, source, out, total = start_run(args)
     progress = Progress("parse")
     frames, failures = [], []
     for count, frame in enumerate(source.frames(args.every, args.limit), start=1):

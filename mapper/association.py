@@ -1,0 +1,137 @@
+"""Data association: an observed wall to a wall landmark, gated by axis, offset and extent.
+
+A wall observation, moved into the world by its keyframe's pose, has a
+normal that must lie near one of the four horizontal Manhattan directions
+(+-x, +-y; the side it was seen from matters: the two faces of one partition
+are two landmarks). It matches the landmark with that normal whose offset is
+within ``offset_gate_m`` and whose extent overlaps the observation's or lies
+within ``gap_gate_m`` of it; the nearest offset wins. With no match, a new
+landmark starts. Revisiting a wall re-observes its landmark, which closes the
+loop through the graph.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mapper.config import AssociationConfig
+from mapper.observe import WallObservation
+
+AXES_W = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])
+
+
+@dataclass
+class Landmark:
+    """A wall landmark and every observation of it (mutable bookkeeping of the session).
+
+    Attributes
+    ----------
+    id : int
+    axis : int
+        0: the normal is along world x (the wall is x = const); 1: along y.
+    sign : float
+        +1 or -1: normal = sign * e_axis, pointing into the space it was seen from.
+    observations : list of (keyframe, WallObservation)
+    """
+
+    id: int
+    axis: int
+    sign: float
+    observations: list[tuple[int, WallObservation]] = field(default_factory=list)
+
+    @property
+    def normal_w(self) -> np.ndarray:
+        normal = np.zeros(3)
+        normal[self.axis] = self.sign
+        return normal
+
+    def offsets(self, poses: dict[int, np.ndarray]) -> np.ndarray:
+        """Offset (n . x = o, world) each observation implies under ``poses``."""
+        return np.array([world_offset(obs, poses[k], self.normal_w) for k, obs in self.observations if k in poses])
+
+    def extent(self, poses: dict[int, np.ndarray]) -> np.ndarray:
+        """(M, 2) observed stretches along the wall (the other world axis), unsorted, m."""
+        pieces = [world_extent(obs, poses[k], self.axis) for k, obs in self.observations if k in poses]
+        return np.concatenate(pieces) if pieces else np.zeros((0, 2))
+
+
+def world_normal(observation: WallObservation, world_from_camera: np.ndarray) -> np.ndarray:
+    return world_from_camera[:3, :3] @ observation.normal_c
+
+
+def world_offset(observation: WallObservation, world_from_camera: np.ndarray, normal_w: np.ndarray) -> float:
+    """Offset o of the observed plane along ``normal_w`` (n . x = o in the world)."""
+    measured = world_normal(observation, world_from_camera)
+    offset = observation.offset_m + measured @ world_from_camera[:3, 3]  # measured . x_w = offset
+    return float(offset * np.sign(measured @ normal_w))
+
+
+def world_extent(observation: WallObservation, world_from_camera: np.ndarray, axis: int) -> np.ndarray:
+    """(K, 2) stretches of an observation along the wall, world coordinate ``1 - axis``, m."""
+    if len(observation.extent_c) == 0:
+        return np.zeros((0, 2))
+    points = observation.extent_c.reshape(-1, 3) @ world_from_camera[:3, :3].T + world_from_camera[:3, 3]
+    along = points[:, 1 - axis].reshape(-1, 2)
+    return np.sort(along, axis=1)
+
+
+def snap_axis(normal_w: np.ndarray, tolerance_deg: float) -> tuple[int, float] | None:
+    """(axis, sign) of the Manhattan direction nearest a world normal, None if none is within tolerance."""
+    horizontal = np.asarray(normal_w, np.float64)
+    scores = AXES_W @ horizontal
+    best = int(np.argmax(scores))
+    if scores[best] < np.cos(np.radians(tolerance_deg)):
+        return None
+    axis = 0 if best < 2 else 1
+    return axis, float(AXES_W[best, axis])
+
+
+def gap(a: np.ndarray, b: np.ndarray) -> float:
+    """Smallest distance between two sets of 1D intervals ((N, 2), (M, 2)); 0 when they overlap."""
+    if len(a) == 0 or len(b) == 0:
+        return np.inf
+    lo = np.maximum(a[:, None, 0], b[None, :, 0])
+    hi = np.minimum(a[:, None, 1], b[None, :, 1])
+    return float(max(np.min(lo - hi), 0.0))
+
+
+def associate(observation: WallObservation, world_from_camera: np.ndarray, landmarks: list[Landmark],
+              offsets: dict[int, float], extents: dict[int, np.ndarray],
+              config: AssociationConfig) -> tuple[int | None, int, float] | None:
+    """Match an observation to a landmark.
+
+    Parameters
+    ----------
+    observation : WallObservation
+    world_from_camera : (4, 4)
+        Current estimate of the observing keyframe.
+    landmarks : list of Landmark
+    offsets, extents : dict
+        Current offset and extent (M, 2) of each landmark id.
+    config : AssociationConfig
+
+    Returns
+    -------
+    (landmark id or None for a new one, axis, sign), or None if the observation is not Manhattan.
+    """
+    snapped = snap_axis(world_normal(observation, world_from_camera), config.axis_tolerance_deg)
+    if snapped is None:
+        return None
+    axis, sign = snapped
+    normal = np.zeros(3)
+    normal[axis] = sign
+    offset = world_offset(observation, world_from_camera, normal)
+    extent = world_extent(observation, world_from_camera, axis)
+    best, best_distance = None, np.inf
+    for landmark in landmarks:
+        if landmark.axis != axis or landmark.sign != sign or landmark.id not in offsets:
+            continue
+        distance = abs(offsets[landmark.id] - offset)
+        if distance > config.offset_gate_m or distance >= best_distance:
+            continue
+        if gap(extent, extents.get(landmark.id, np.zeros((0, 2)))) > config.gap_gate_m:
+            continue
+        best, best_distance = landmark.id, distance
+    return best, axis, sign

@@ -1,0 +1,198 @@
+"""The factor graph: keyframe poses and wall planes, optimized incrementally with iSAM2.
+
+Variables: ``X(k)`` a Pose3 per keyframe (world_from_camera), ``W(j)`` an
+OrientedPlane3 per wall landmark, ``F(0)`` the floor's OrientedPlane3.
+Factors:
+
+- a prior on the first keyframe (it defines the world frame: z up, x and y
+  along its Manhattan axes, the floor at z = 0);
+- ``BetweenFactorPose3`` from odometry between consecutive keyframes;
+- ``OrientedPlane3Factor`` for every wall a keyframe's parse found, and for
+  its floor, Huber-weighted: GTSAM 4.3's Python binding of this factor takes
+  only a Gaussian noise model (``noiseModel.Robust`` is refused), so the Huber
+  weight is applied when the factor is added, from its residual under the
+  current estimate (sigma / sqrt(w), w = k / |whitened residual| beyond k);
+  a wrong association thus pulls with a bounded force. Association gating
+  (``mapper.association``) keeps most wrong matches out in the first place;
+- the Manhattan structure as ``OrientedPlane3DirectionPrior``: each wall's
+  normal along its world axis, the floor's along z. Walls measured in a
+  keyframe thus fix that keyframe's yaw and tilt absolutely, which is what
+  corrects odometry drift.
+
+GTSAM writes a plane as n . x + d = 0; the parser as n . x = d. A landmark
+seen once still has its three degrees of freedom fixed (one measurement of
+three components plus the direction prior), so iSAM2 never sees an
+indeterminate system from a wall seen by one keyframe only.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from mapper.config import GraphConfig
+
+
+def _gtsam():
+    import gtsam
+
+    return gtsam
+
+
+class WallGraph:
+    """Incremental graph of keyframe poses, wall landmarks and the floor."""
+
+    def __init__(self, config: GraphConfig | None = None) -> None:
+        gtsam = _gtsam()
+        self.config = config or GraphConfig()
+        params = gtsam.ISAM2Params()
+        params.setRelinearizeThreshold(self.config.relinearize_threshold)
+        self._isam = gtsam.ISAM2(params)
+        self._estimate = gtsam.Values()
+        self._keyframes: list[int] = []
+        self._walls: set[int] = set()
+        self._axes: dict[int, np.ndarray] = {}
+        self._floor = False
+        self.update_ms: list[float] = []
+
+    # -- keys ---------------------------------------------------------------------------------
+    @staticmethod
+    def _x(k: int) -> int:
+        return _gtsam().symbol("x", k)
+
+    @staticmethod
+    def _w(j: int) -> int:
+        return _gtsam().symbol("w", j)
+
+    @staticmethod
+    def _f() -> int:
+        return _gtsam().symbol("f", 0)
+
+    # -- noise models ---------------------------------------------------------------------------
+    def _huber(self, sigmas: np.ndarray, measured: np.ndarray, pose, key: int):
+        """Diagonal noise with the Huber weight of the measurement's residual under the current estimate."""
+        gtsam = _gtsam()
+        sigmas = np.asarray(sigmas, np.float64)
+        if self._estimate.exists(key) and self._estimate.exists(self._x_last()):
+            predicted = self._estimate.atOrientedPlane3(key).transform(pose)
+            residual = gtsam.OrientedPlane3(np.asarray(measured, np.float64)).errorVector(predicted)
+            whitened = float(np.linalg.norm(residual / sigmas))
+            if whitened > self.config.huber_k:
+                sigmas = sigmas * np.sqrt(whitened / self.config.huber_k)
+        return gtsam.noiseModel.Diagonal.Sigmas(sigmas)
+
+    def _x_last(self) -> int:
+        return self._x(self._keyframes[-1]) if self._keyframes else -1
+
+    def _wall_sigmas(self, distance_m: float) -> np.ndarray:
+        c = self.config
+        return np.array([c.wall_normal_rad, c.wall_normal_rad, c.wall_distance_m + c.wall_distance_per_m2 * distance_m**2])
+
+    # -- building ------------------------------------------------------------------------------
+    def add_keyframe(self, k: int, world_from_camera_guess: np.ndarray, previous: int | None = None,
+                     previous_from_camera: np.ndarray | None = None, tracking_ok: bool = True,
+                     floor_c: tuple[np.ndarray, float] | None = None,
+                     walls: list[tuple[int, np.ndarray, np.ndarray, float]] = ()) -> None:
+        """Add keyframe ``k`` with its factors and update iSAM2.
+
+        Parameters
+        ----------
+        k : int
+            Keyframe id (any integer, unique).
+        world_from_camera_guess : (4, 4)
+            Initial pose (odometry chained onto the optimized previous keyframe).
+        previous, previous_from_camera : int, (4, 4), optional
+            The previous keyframe and the odometry between them.
+        tracking_ok : bool
+            False widens the odometry link (tracking failed somewhere along it).
+        floor_c : ((3,), float), optional
+            The floor measured in the camera frame: unit normal (up) and d of n . x = d.
+        walls : list of (landmark j, axis_w (3,), normal_c (3,), d)
+            Wall measurements: landmark id, the landmark's world Manhattan axis
+            (used when j is new), and the plane in the camera frame (n . x = d).
+        """
+        gtsam = _gtsam()
+        c = self.config
+        graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
+        pose = gtsam.Pose3(np.asarray(world_from_camera_guess, np.float64))
+        values.insert(self._x(k), pose)
+        if not self._keyframes:
+            sigmas = np.r_[np.full(3, c.prior_rotation_rad), np.full(3, c.prior_translation_m)]
+            graph.add(gtsam.PriorFactorPose3(self._x(k), pose, gtsam.noiseModel.Diagonal.Sigmas(sigmas)))
+        if previous is not None and previous_from_camera is not None:
+            scale = 1.0 if tracking_ok else c.lost_factor
+            sigmas = scale * np.r_[np.full(3, c.odometry_rotation_rad), np.full(3, c.odometry_translation_m)]
+            graph.add(gtsam.BetweenFactorPose3(self._x(previous), self._x(k),
+                                               gtsam.Pose3(np.asarray(previous_from_camera, np.float64)),
+                                               gtsam.noiseModel.Diagonal.Sigmas(sigmas)))
+        if floor_c is not None:
+            normal, d = floor_c
+            if not self._floor:
+                values.insert(self._f(), _plane_to_world(pose, normal, d))
+                graph.add(gtsam.OrientedPlane3DirectionPrior(self._f(), np.array([0.0, 0.0, 1.0, 0.0]),
+                                                             gtsam.noiseModel.Isotropic.Sigma(2, c.manhattan_rad)))
+                self._floor = True
+            measured = np.r_[normal, -d]
+            noise = self._huber(np.array([c.floor_normal_rad, c.floor_normal_rad, c.floor_distance_m]), measured,
+                                pose, self._f())
+            graph.add(gtsam.OrientedPlane3Factor(measured, noise, self._x(k), self._f()))
+        for j, axis_w, normal, d in walls:
+            if j not in self._walls and not values.exists(self._w(j)):
+                # Start the landmark on its Manhattan axis, at the measured offset (GTSAM's d = -offset).
+                offset = _offset_along(_plane_to_world(pose, normal, d), axis_w)
+                values.insert(self._w(j), gtsam.OrientedPlane3(gtsam.Unit3(np.asarray(axis_w, np.float64)), -offset))
+                graph.add(gtsam.OrientedPlane3DirectionPrior(self._w(j), np.r_[axis_w, 0.0],
+                                                             gtsam.noiseModel.Isotropic.Sigma(2, c.manhattan_rad)))
+                self._axes[j] = np.asarray(axis_w, np.float64)
+            measured = np.r_[normal, -d]
+            noise = self._huber(self._wall_sigmas(abs(d)), measured, pose, self._w(j))
+            graph.add(gtsam.OrientedPlane3Factor(measured, noise, self._x(k), self._w(j)))
+        started = time.perf_counter()
+        self._isam.update(graph, values)
+        self._estimate = self._isam.calculateEstimate()
+        self.update_ms.append(1000.0 * (time.perf_counter() - started))
+        self._keyframes.append(k)
+        self._walls.update(j for j, *_ in walls)
+
+    # -- reading -------------------------------------------------------------------------------
+    def has_wall(self, j: int) -> bool:
+        return j in self._walls
+
+    def pose(self, k: int) -> np.ndarray:
+        """(4, 4) optimized world_from_camera of keyframe ``k``."""
+        return self._estimate.atPose3(self._x(k)).matrix()
+
+    def poses(self) -> dict[int, np.ndarray]:
+        return {k: self.pose(k) for k in self._keyframes}
+
+    def wall(self, j: int) -> tuple[np.ndarray, float]:
+        """World plane of landmark ``j``: unit normal n (3,) and offset o with n . x = o."""
+        plane = self._estimate.atOrientedPlane3(self._w(j))
+        return plane.normal().point3(), -float(plane.distance())
+
+    def floor(self) -> tuple[np.ndarray, float] | None:
+        if not self._floor:
+            return None
+        plane = self._estimate.atOrientedPlane3(self._f())
+        return plane.normal().point3(), -float(plane.distance())
+
+    @property
+    def keyframes(self) -> list[int]:
+        return list(self._keyframes)
+
+
+def _plane_to_world(world_from_camera, normal_c: np.ndarray, d_c: float):
+    """OrientedPlane3 in the world of the camera-frame plane n . x = d."""
+    gtsam = _gtsam()
+    rotation, translation = world_from_camera.rotation().matrix(), world_from_camera.translation()
+    normal_w = rotation @ np.asarray(normal_c, np.float64)
+    offset_w = float(d_c + normal_w @ translation)  # n_w . x_w = d_c + n_w . t
+    return gtsam.OrientedPlane3(gtsam.Unit3(normal_w), -offset_w)
+
+
+def _offset_along(plane, axis_w: np.ndarray) -> float:
+    """Offset o of the plane n . x = o re-expressed with the normal snapped to ``axis_w``."""
+    normal = plane.normal().point3()
+    offset = -float(plane.distance())
+    return offset * float(np.sign(normal @ axis_w) or 1.0)

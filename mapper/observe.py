@@ -1,0 +1,144 @@
+"""What the mapper keeps of one keyframe's parse: its floor, its walls and where it saw them.
+
+A :class:`KeyframeObservation` is the per-frame parse reduced to the camera
+frame: the floor plane, each observed (non-backdrop) wall as a plane with the
+stretches of it the frame supports, and the patch of floor the frame saw,
+as a fan polygon from the camera to the layout's walls. Wall stretches come
+from the parser's wall segments (Sec. II-D, observed pixels) and from the
+spans of the dynamic programme (Sec. II-F), which continue a wall behind
+furniture; the latter are trusted up to ``max_range_m`` from the camera.
+
+All geometry stays in the camera frame so that the graph can move the
+keyframe and everything it saw moves with it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from frame_parser.pipeline import FrameParse
+
+
+@dataclass(frozen=True)
+class WallObservation:
+    """One wall as a keyframe saw it.
+
+    Attributes
+    ----------
+    normal_c : (3,) float64
+        Unit normal, camera frame, pointing toward the camera.
+    offset_m : float
+        d in n . X = d, camera frame (negative: the camera is in front), m.
+    extent_c : (K, 2, 3) float64
+        Stretches of the wall at floor height, camera frame: K pairs of end points, m.
+    z_range_m : (float, float)
+        Heights above the floor its pixels span, m.
+    points : int
+        Pixels it was fitted from.
+    """
+
+    normal_c: np.ndarray
+    offset_m: float
+    extent_c: np.ndarray
+    z_range_m: tuple[float, float]
+    points: int
+
+
+@dataclass(frozen=True)
+class KeyframeObservation:
+    """The parse of one keyframe, reduced to what the mapper fuses.
+
+    Attributes
+    ----------
+    index : int
+        Frame index in the source.
+    floor_normal_c : (3,) float64
+        Up (the floor's normal), camera frame.
+    camera_height_m : float
+        Camera above the floor, m.
+    ceiling_height_m : float or None
+        Floor to ceiling when a ceiling was seen, m.
+    walls : tuple of WallObservation
+    floor_fan_c : (P, 3) float64
+        Polygon of floor the frame saw (camera, then the layout's wall points left to right), camera frame.
+    """
+
+    index: int
+    floor_normal_c: np.ndarray
+    camera_height_m: float
+    ceiling_height_m: float | None
+    walls: tuple[WallObservation, ...]
+    floor_fan_c: np.ndarray
+
+
+def observe(parse: FrameParse, max_range_m: float = 5.0, fan_step_rad: float = 0.05) -> KeyframeObservation | None:
+    """Reduce a parse to a :class:`KeyframeObservation`; None when the frame has no floor."""
+    manhattan = parse.manhattan
+    if not manhattan.found:
+        return None
+    rotation = manhattan.camera_from_manhattan  # camera_from_manhattan @ p_m = p_c
+    floor_z = -manhattan.camera_height_m
+
+    def to_camera(xy_m: np.ndarray) -> np.ndarray:
+        xy_m = np.asarray(xy_m, np.float64).reshape(-1, 2)
+        points_m = np.concatenate([xy_m, np.full((len(xy_m), 1), floor_z)], axis=1)
+        return points_m @ rotation.T
+
+    walls = []
+    stretches: dict[int, list[tuple[float, float]]] = {}
+    if parse.walls is not None:
+        for wall in parse.walls.observed:
+            stretches[wall.wall_id] = list(wall.segments_m)
+    if parse.layout is not None and parse.intervals is not None:
+        intervals = parse.intervals
+        for start, end, index in parse.layout.spans:
+            wall = parse.walls.walls[index]
+            if wall.backdrop:
+                continue
+            if abs(wall.position_m) >= max_range_m:
+                continue
+            # Along the wall, the stretch ends where the span's rays meet it, clipped to the trusted range.
+            limit = float(np.sqrt(max_range_m**2 - wall.position_m**2))
+            ends = []
+            for theta in (start, end):
+                direction = intervals.direction(theta)
+                along = direction[wall.axis]
+                if abs(along) < 1e-9 or wall.position_m / along <= 0:
+                    break
+                ends.append(float(np.clip(direction[1 - wall.axis] * wall.position_m / along, -limit, limit)))
+            if len(ends) == 2 and abs(ends[1] - ends[0]) > 1e-6:
+                stretches.setdefault(index, []).append((min(ends), max(ends)))
+    if parse.walls is not None:
+        for index, pieces in stretches.items():
+            wall = parse.walls.walls[index]
+            ends = []
+            for s0, s1 in pieces:
+                pair = np.zeros((2, 2))
+                pair[:, wall.axis] = wall.position_m
+                pair[:, 1 - wall.axis] = (s0, s1)
+                ends.append(to_camera(pair))
+            walls.append(WallObservation(wall.normal_c(rotation), wall.offset_m, np.array(ends).reshape(-1, 2, 3),
+                                         tuple(float(z) for z in wall.z_range_m), int(wall.points)))
+    return KeyframeObservation(parse.frame.index, manhattan.up_c.copy(), float(manhattan.camera_height_m),
+                               manhattan.ceiling_height_m, tuple(walls), _floor_fan(parse, to_camera, max_range_m,
+                                                                                     fan_step_rad))
+
+
+def _floor_fan(parse: FrameParse, to_camera, max_range_m: float, step_rad: float) -> np.ndarray:
+    """The floor the layout says the frame saw: camera foot point, then wall points across the field of view."""
+    if parse.layout is None or parse.intervals is None:
+        return np.zeros((0, 3))
+    intervals = parse.intervals
+    points = [np.zeros(2)]
+    for start, end, index in parse.layout.spans:
+        wall = parse.walls.walls[index]
+        for theta in np.linspace(start, end, max(int(np.ceil((end - start) / step_rad)), 1) + 1):
+            direction = intervals.direction(theta)
+            along = direction[wall.axis]
+            distance = wall.position_m / along if abs(along) > 1e-9 else np.inf
+            if not distance > 0:
+                distance = max_range_m
+            points.append(direction * min(distance, max_range_m))
+    return to_camera(np.array(points))

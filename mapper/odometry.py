@@ -1,0 +1,113 @@
+"""Frame-to-frame RGB-D odometry and keyframe selection (the mapper's front end).
+
+Open3D's multi-scale tensor RGB-D odometry (by default point-to-plane
+on depth at half resolution; ``method = "hybrid"`` adds intensity) tracks each frame against the previous one, seeded
+with the previous motion (constant velocity). A frame whose alignment fails
+(too few inlier correspondences) keeps the constant-velocity guess and is
+flagged, so that the graph can weaken that link instead of trusting it.
+
+Conventions: ``previous_from_current`` maps points of the current camera
+frame into the previous one; chaining them gives ``world_from_camera``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from frame_parser.frame import CameraIntrinsics, RGBDFrame
+from frame_parser.open3d_loader import import_open3d
+from mapper.config import KeyframeConfig, OdometryConfig
+
+METHODS = ("hybrid", "intensity", "point_to_plane")
+
+
+@dataclass(frozen=True)
+class OdometryStep:
+    """The motion between two consecutive frames.
+
+    Attributes
+    ----------
+    previous_from_current : (4, 4) float64
+        Rigid transform, metres.
+    fitness : float
+        Share of pixels with a correspondence (0 when not tracked).
+    ok : bool
+        False when tracking failed and ``previous_from_current`` is the constant-velocity guess.
+    """
+
+    previous_from_current: np.ndarray
+    fitness: float
+    ok: bool
+
+
+class RGBDOdometry:
+    """Tracks a stream of frames; call :meth:`track` with each frame in order."""
+
+    def __init__(self, intrinsics: CameraIntrinsics, config: OdometryConfig | None = None) -> None:
+        self.config = config or OdometryConfig()
+        if self.config.method not in METHODS:
+            from frame_parser.errors import ConfigError
+
+            raise ConfigError(f"mapper.odometry.method must be one of {', '.join(METHODS)}, "
+                              f"got {self.config.method!r}")
+        self._o3d = import_open3d()
+        scale = self.config.scale
+        self._size = (max(int(round(intrinsics.width * scale)), 16), max(int(round(intrinsics.height * scale)), 16))
+        sx, sy = self._size[0] / intrinsics.width, self._size[1] / intrinsics.height
+        matrix = np.array([[intrinsics.fx * sx, 0.0, (intrinsics.cx + 0.5) * sx - 0.5],
+                           [0.0, intrinsics.fy * sy, (intrinsics.cy + 0.5) * sy - 0.5],
+                           [0.0, 0.0, 1.0]])
+        core = self._o3d.core
+        self._intrinsics = core.Tensor(matrix, core.Dtype.Float64)
+        odometry = self._o3d.t.pipelines.odometry
+        self._method = {"hybrid": odometry.Method.Hybrid, "intensity": odometry.Method.Intensity,
+                        "point_to_plane": odometry.Method.PointToPlane}[self.config.method]
+        self._criteria = [odometry.OdometryConvergenceCriteria(int(n)) for n in self.config.iterations]
+        self._loss = odometry.OdometryLossParams(self.config.depth_outlier_m, 0.05, 0.1)
+        self._previous = None
+        self._velocity = np.eye(4)
+
+    def _image(self, frame: RGBDFrame):
+        o3d = self._o3d
+        rgb = cv2.resize(frame.rgb, self._size, interpolation=cv2.INTER_AREA)
+        depth = cv2.resize(frame.depth_m.astype(np.float32), self._size, interpolation=cv2.INTER_NEAREST)
+        return o3d.t.geometry.RGBDImage(o3d.t.geometry.Image(np.ascontiguousarray(rgb)),
+                                        o3d.t.geometry.Image(np.ascontiguousarray(depth)))
+
+    def track(self, frame: RGBDFrame) -> OdometryStep:
+        """Motion from the previous frame to ``frame`` (identity for the first)."""
+        image = self._image(frame)
+        previous, self._previous = self._previous, image
+        if previous is None:
+            return OdometryStep(np.eye(4), 1.0, True)
+        o3d = self._o3d
+        guess = self._velocity
+        try:
+            result = o3d.t.pipelines.odometry.rgbd_odometry_multi_scale(
+                image, previous, self._intrinsics, o3d.core.Tensor(guess), 1.0, self.config.depth_max_m,
+                self._criteria, self._method, self._loss)
+            transform, fitness = result.transformation.numpy().astype(np.float64), float(result.fitness)
+        except RuntimeError:  # Open3D raises when too few pixels correspond
+            transform, fitness = guess, 0.0
+        ok = fitness >= self.config.min_fitness and bool(np.all(np.isfinite(transform)))
+        if not ok:
+            transform = guess
+        self._velocity = transform
+        return OdometryStep(transform, fitness, ok)
+
+
+def motion_since(reference_from_camera: np.ndarray) -> tuple[float, float]:
+    """(translation m, rotation degrees) of a relative pose."""
+    rotation = reference_from_camera[:3, :3]
+    angle = np.degrees(np.arccos(np.clip((np.trace(rotation) - 1.0) / 2.0, -1.0, 1.0)))
+    return float(np.linalg.norm(reference_from_camera[:3, 3])), float(angle)
+
+
+def is_keyframe(keyframe_from_camera: np.ndarray, frames_since: int, config: KeyframeConfig) -> bool:
+    """Whether a frame this far from the last keyframe becomes one."""
+    translation, rotation = motion_since(keyframe_from_camera)
+    return (translation >= config.min_translation_m or rotation >= config.min_rotation_deg
+            or frames_since >= config.max_gap_frames)

@@ -1,0 +1,269 @@
+"""From wall landmarks to a floor plan: walls with their extents, corners, doors, rooms.
+
+World frame: z up against gravity, the floor at z = 0, x and y along the
+Manhattan axes of the first keyframe. A wall is a line n . p = offset with
+n the unit 2D normal pointing into the space it was seen from.
+
+1. Landmarks with the same normal whose offsets agree within
+   ``association.merge_offset_m`` and whose extents touch are one wall.
+2. A wall's extent is the union of every observed stretch (parser segments
+   and dynamic-programming spans), small gaps closed, slivers dropped.
+3. Corners: a wall end near the line of a perpendicular wall that reaches it
+   is moved onto the intersection (extended or trimmed).
+4. Doors: gaps of door width inside a wall.
+5. Rooms: the floor every keyframe saw (fans from the camera to its layout's
+   walls) rasterized, walls and door gaps drawn across it as barriers; each
+   connected piece of free floor large enough, and outlined mostly by walls,
+   is a room, its outline a polygon, its ceiling the median ceiling height seen from inside it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from mapper.config import AssociationConfig, PlanConfig
+
+SCHEMA = "floorplan/1"
+WORLD = ("z up against gravity, floor at z = 0; x and y along the Manhattan axes of the first keyframe, "
+         "origin below its camera")
+
+
+@dataclass(frozen=True)
+class PlanWall:
+    """A wall of the plan: the line normal . p = offset and its pieces."""
+
+    id: int
+    normal: tuple[float, float]
+    offset: float
+    segments: tuple[tuple[float, float, float, float], ...]
+    z_range: tuple[float, float]
+    keyframes: int
+
+
+@dataclass(frozen=True)
+class PlanDoor:
+    """A door: a gap of door width in a wall."""
+
+    id: int
+    wall: int
+    center: tuple[float, float]
+    width: float
+    axis: str
+
+
+@dataclass(frozen=True)
+class PlanRoom:
+    """A room: a closed polygon of free floor, counter-clockwise, m."""
+
+    id: int
+    polygon: tuple[tuple[float, float], ...]
+    area_m2: float
+    ceiling_height: float | None
+
+
+@dataclass(frozen=True)
+class FloorPlan:
+    walls: tuple[PlanWall, ...]
+    doors: tuple[PlanDoor, ...]
+    rooms: tuple[PlanRoom, ...]
+
+    def to_dict(self) -> dict:
+        """The ``floorplan.json`` document (schema floorplan/1)."""
+        return {
+            "schema": SCHEMA, "units": "m", "world": WORLD,
+            "walls": [{"id": w.id, "normal": list(w.normal), "offset": round(w.offset, 4),
+                       "segments": [[round(v, 4) for v in s] for s in w.segments],
+                       "z_range": [round(z, 3) for z in w.z_range], "keyframes": w.keyframes} for w in self.walls],
+            "rooms": [{"id": r.id, "polygon": [[round(x, 4), round(y, 4)] for x, y in r.polygon],
+                       "area_m2": round(r.area_m2, 3),
+                       "ceiling_height": None if r.ceiling_height is None else round(r.ceiling_height, 3)}
+                      for r in self.rooms],
+            "doors": [{"id": d.id, "wall": d.wall, "center": [round(v, 4) for v in d.center],
+                       "width": round(d.width, 3), "axis": d.axis} for d in self.doors],
+        }
+
+
+@dataclass(frozen=True)
+class WallEvidence:
+    """What the plan needs of one landmark: its line and every stretch and height it was seen at."""
+
+    id: int
+    axis: int
+    sign: float
+    offset: float
+    stretches: np.ndarray  # (M, 2) along the wall, m
+    keyframes: frozenset
+    top_m: float
+
+
+def union_intervals(intervals: np.ndarray, close_gap_m: float, min_length_m: float) -> list[list[float]]:
+    """Sorted union of 1D intervals (N, 2), gaps under ``close_gap_m`` closed, pieces under ``min_length_m`` dropped."""
+    merged: list[list[float]] = []
+    for lo, hi in sorted(np.asarray(intervals, np.float64).reshape(-1, 2).tolist()):
+        if merged and lo <= merged[-1][1] + close_gap_m:
+            merged[-1][1] = max(merged[-1][1], hi)
+        else:
+            merged.append([lo, hi])
+    return [piece for piece in merged if piece[1] - piece[0] >= min_length_m]
+
+
+def merge_evidence(evidence: list[WallEvidence], association: AssociationConfig, plan: PlanConfig) -> list[WallEvidence]:
+    """Landmarks that converged to one wall (same normal, offsets within the merge gate, touching extents)."""
+    parent = list(range(len(evidence)))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i, a in enumerate(evidence):
+        for j in range(i + 1, len(evidence)):
+            b = evidence[j]
+            if a.axis != b.axis or a.sign != b.sign or abs(a.offset - b.offset) > association.merge_offset_m:
+                continue
+            pieces_a = union_intervals(a.stretches, plan.close_gap_m, 0.0)
+            pieces_b = union_intervals(b.stretches, plan.close_gap_m, 0.0)
+            if any(lo <= hi2 + plan.close_gap_m and lo2 <= hi + plan.close_gap_m
+                   for lo, hi in pieces_a for lo2, hi2 in pieces_b):
+                parent[find(j)] = find(i)
+    groups: dict[int, list[WallEvidence]] = {}
+    for i, item in enumerate(evidence):
+        groups.setdefault(find(i), []).append(item)
+    merged = []
+    for members in groups.values():
+        weights = np.array([len(m.stretches) or 1 for m in members], np.float64)
+        merged.append(WallEvidence(
+            min(m.id for m in members), members[0].axis, members[0].sign,
+            float(np.average([m.offset for m in members], weights=weights)),
+            np.concatenate([m.stretches for m in members]).reshape(-1, 2),
+            frozenset().union(*(m.keyframes for m in members)), max(m.top_m for m in members)))
+    return sorted(merged, key=lambda e: e.id)
+
+
+def build_plan(evidence: list[WallEvidence], floor_fans_w: list[np.ndarray], cameras_w: list[tuple[np.ndarray, float | None]],
+               association: AssociationConfig, config: PlanConfig) -> FloorPlan:
+    """Assemble the floor plan.
+
+    Parameters
+    ----------
+    evidence : list of WallEvidence
+        One per landmark (world frame).
+    floor_fans_w : list of (P, 2)
+        Floor seen by each keyframe, world xy polygons.
+    cameras_w : list of ((2,) xy, ceiling height or None)
+        Each keyframe's camera position and the ceiling height it measured.
+    """
+    walls = [e for e in merge_evidence(evidence, association, config) if len(e.keyframes) >= config.min_keyframes]
+    lines = []  # (evidence, coordinate along its axis, pieces)
+    for e in walls:
+        pieces = union_intervals(e.stretches, config.close_gap_m, config.min_segment_m)
+        if pieces:
+            lines.append((e, e.offset * e.sign, pieces))
+    _snap_corners(lines, config.corner_snap_m)
+
+    plan_walls, doors = [], []
+    for e, coordinate, pieces in lines:
+        pieces = union_intervals(np.array(pieces), 1e-6, config.min_segment_m)
+        if not pieces:
+            continue
+        segments = []
+        for lo, hi in pieces:
+            if e.axis == 0:
+                segments.append((coordinate, lo, coordinate, hi))
+            else:
+                segments.append((lo, coordinate, hi, coordinate))
+        for (_, hi), (lo, _) in zip(pieces[:-1], pieces[1:]):
+            width = lo - hi
+            if config.door_width_m[0] <= width <= config.door_width_m[1]:
+                middle = (lo + hi) / 2.0
+                center = (coordinate, middle) if e.axis == 0 else (middle, coordinate)
+                doors.append(PlanDoor(len(doors), len(plan_walls), (float(center[0]), float(center[1])), float(width),
+                                      "y" if e.axis == 0 else "x"))
+        normal = (e.sign, 0.0) if e.axis == 0 else (0.0, e.sign)
+        plan_walls.append(PlanWall(len(plan_walls), normal, float(e.offset), tuple(segments),
+                                   (0.0, float(e.top_m)), len(e.keyframes)))
+    rooms = _rooms(plan_walls, doors, floor_fans_w, cameras_w, config)
+    return FloorPlan(tuple(plan_walls), tuple(doors), tuple(rooms))
+
+
+def _snap_corners(lines: list, snap_m: float) -> None:
+    """Move wall ends near a perpendicular wall's line onto the corner (in place)."""
+    for e, coordinate, pieces in lines:
+        for other, other_coordinate, other_pieces in lines:
+            if other.axis == e.axis:
+                continue
+            # The other wall must reach (within snap) the point where the two lines cross.
+            if not any(lo - snap_m <= coordinate <= hi + snap_m for lo, hi in other_pieces):
+                continue
+            for piece in pieces:
+                for end in (0, 1):
+                    if abs(piece[end] - other_coordinate) <= snap_m:
+                        piece[end] = other_coordinate
+            for piece in pieces:
+                if piece[0] > piece[1]:
+                    piece[0], piece[1] = piece[1], piece[0]
+
+
+def _rooms(walls: list[PlanWall], doors: list[PlanDoor], fans_w: list[np.ndarray],
+           cameras_w: list[tuple[np.ndarray, float | None]], config: PlanConfig) -> list[PlanRoom]:
+    points = [np.asarray(f, np.float64).reshape(-1, 2) for f in fans_w if len(f) >= 3]
+    segment_points = [np.array(s).reshape(2, 2) for w in walls for s in w.segments]
+    if not points:
+        return []
+    everything = np.concatenate(points + segment_points)
+    origin = everything.min(axis=0) - 1.0
+    cell = config.grid_m
+    size = np.ceil((everything.max(axis=0) + 1.0 - origin) / cell).astype(int) + 1
+    if size.prod() > 40_000_000:  # a runaway map: no rooms rather than no memory
+        return []
+
+    def to_px(xy: np.ndarray) -> np.ndarray:
+        return np.round((np.asarray(xy, np.float64) - origin) / cell).astype(np.int32)
+
+    free = np.zeros((size[1], size[0]), np.uint8)
+    for polygon in points:
+        cv2.fillPoly(free, [to_px(polygon)], 1)
+    barrier = np.zeros_like(free)
+    for pts in segment_points:
+        a, b = to_px(pts)
+        cv2.line(barrier, tuple(int(v) for v in a), tuple(int(v) for v in b), 1, 2)
+    for wall in walls:  # a doorway (any gap up to a door's width) separates rooms like its wall does
+        ends = sorted(wall.segments, key=lambda seg: (seg[0], seg[1]))
+        for first, second in zip(ends[:-1], ends[1:]):
+            if np.hypot(second[0] - first[2], second[1] - first[3]) <= config.door_width_m[1]:
+                a, b = to_px(first[2:]), to_px(second[:2])
+                cv2.line(barrier, tuple(int(v) for v in a), tuple(int(v) for v in b), 1, 2)
+    open_floor = (free > 0) & (barrier == 0)
+    count, labels = cv2.connectedComponents(open_floor.astype(np.uint8), connectivity=4)
+    min_cells = config.min_room_area_m2 / cell**2
+    rooms = []
+    for label in range(1, count):
+        mask = labels == label
+        if mask.sum() < min_cells:
+            continue
+        # Give back the half of the barrier on the room's side.
+        mask = cv2.dilate(mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+        contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        contour = max(contours, key=cv2.contourArea)
+        # A room is walled: most of its outline runs along the plan's walls (not floor seen through a door).
+        outline = contour.reshape(-1, 2)
+        near_wall = cv2.dilate(barrier, np.ones((5, 5), np.uint8))[outline[:, 1], outline[:, 0]] > 0
+        if near_wall.mean() < config.min_walled_fraction:
+            continue
+        contour = cv2.approxPolyDP(contour, 1.5, True).reshape(-1, 2)
+        polygon = contour * cell + origin
+        area = 0.5 * float(np.sum(polygon[:, 0] * np.roll(polygon[:, 1], -1) - np.roll(polygon[:, 0], -1) * polygon[:, 1]))
+        if area < 0:
+            polygon, area = polygon[::-1], -area
+        heights = []
+        for xy, height in cameras_w:
+            px = to_px(xy)
+            if height is not None and 0 <= px[1] < mask.shape[0] and 0 <= px[0] < mask.shape[1] and mask[px[1], px[0]]:
+                heights.append(height)
+        rooms.append(PlanRoom(len(rooms), tuple((float(x), float(y)) for x, y in polygon), area,
+                              float(np.median(heights)) if heights else None))
+    return rooms

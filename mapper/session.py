@@ -1,0 +1,227 @@
+"""The mapping loop: track every frame, parse keyframes, fuse their walls in the graph, build the plan.
+
+``map_sequence`` is the whole of ``floorplan map`` without the file writing:
+odometry (or the source's ground truth) for every frame, a keyframe when the
+camera has moved enough, the per-frame parser on each keyframe, association
+of its walls to landmarks, one iSAM2 update per keyframe, and at the end the
+plan from the optimized landmarks and poses. The same observations are also
+placed with odometry alone (no graph), so that a run shows what the graph buys.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from frame_parser.pipeline import parse_frame
+from mapper.association import Landmark, associate, world_extent, world_offset
+from mapper.config import Config
+from mapper.graph import WallGraph
+from mapper.observe import KeyframeObservation, observe
+from mapper.odometry import RGBDOdometry, is_keyframe
+from mapper.plan import FloorPlan, WallEvidence, build_plan
+from mapper.sources.base import FrameSource
+
+POSES = ("odometry", "gt")
+
+
+@dataclass
+class MapResult:
+    """Everything a mapping run produced.
+
+    Attributes
+    ----------
+    plan, plan_odometry : FloorPlan
+        With the graph's poses and landmarks; with odometry poses only.
+    frame_indices : list of int
+    timestamps : (N,) float64
+    world_from_camera : (N, 4, 4)
+        Optimized pose of every processed frame.
+    world_from_camera_odometry : (N, 4, 4)
+        The same frames placed by odometry alone.
+    keyframes : list of int
+        Frame indices of the keyframes.
+    timings_ms : dict of lists
+    """
+
+    plan: FloorPlan
+    plan_odometry: FloorPlan
+    frame_indices: list[int]
+    timestamps: np.ndarray
+    world_from_camera: np.ndarray
+    world_from_camera_odometry: np.ndarray
+    keyframes: list[int]
+    landmarks: int
+    lost_frames: int
+    parse_failures: list[tuple[int, str]] = field(default_factory=list)
+    timings_ms: dict = field(default_factory=dict)
+
+
+def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", every: int = 1,
+                 limit: int | None = None, progress=None) -> MapResult:
+    """Map a source into a floor plan (see the module docstring)."""
+    if poses not in POSES:
+        raise ValueError(f"poses must be one of {POSES}, got {poses!r}")
+    if poses == "gt" and not source.has_ground_truth:
+        from frame_parser.errors import InputError
+
+        raise InputError(f"{source.path}: --poses gt needs ground-truth poses, and this source has none")
+    mapper = config.mapper
+    odometry = RGBDOdometry(source.intrinsics, mapper.odometry) if poses == "odometry" else None
+    graph = WallGraph(mapper.graph)
+    landmarks: list[Landmark] = []
+    observations: dict[int, KeyframeObservation] = {}
+    timings: dict[str, list[float]] = {"odometry": [], "parse": [], "graph": [], "frame": []}
+    frame_indices, stamps, anchors, odometry_poses = [], [], [], []
+    keyframes: list[int] = []
+    odom = np.eye(4)  # camera pose in the odometry frame
+    keyframe_odom = None  # odometry pose of the last keyframe
+    previous_gt = None
+    lost = 0
+    lost_since_keyframe = False
+    world_from_odom = None
+    failures: list[tuple[int, str]] = []
+
+    for frame in source.frames(every=every, limit=limit):
+        started = time.perf_counter()
+        if odometry is not None:
+            step = odometry.track(frame)
+            odom = odom @ step.previous_from_current
+            lost += not step.ok
+            lost_since_keyframe |= not step.ok
+        else:
+            gt = source.ground_truth_pose(frame.index)
+            if gt is None:  # no ground truth for this frame: carry the last motion
+                gt = previous_gt if previous_gt is not None else np.eye(4)
+            odom = gt if previous_gt is None else odom @ (np.linalg.inv(previous_gt) @ gt)
+            previous_gt = gt
+        timings["odometry"].append(1000.0 * (time.perf_counter() - started))
+
+        since = 0 if not keyframes else frame.index - keyframes[-1]
+        make_key = keyframe_odom is None or is_keyframe(np.linalg.inv(keyframe_odom) @ odom, since // max(every, 1),
+                                                       mapper.keyframes)
+        if make_key:
+            t0 = time.perf_counter()
+            parse = parse_frame(frame, config.parser, config.sensor)
+            observation = observe(parse, mapper.plan.max_range_m)
+            timings["parse"].append(1000.0 * (time.perf_counter() - t0))
+            if observation is None:
+                failures.append((frame.index, parse.reason))
+            if world_from_odom is None:
+                if observation is None:  # the map starts at the first frame with a floor
+                    frame_indices.append(frame.index)
+                    stamps.append(source.timestamps[frame.index])
+                    anchors.append(None)
+                    odometry_poses.append(odom.copy())
+                    timings["frame"].append(1000.0 * (time.perf_counter() - started))
+                    continue
+                world_from_odom = _world_from_first(observation) @ np.linalg.inv(odom)
+            t1 = time.perf_counter()
+            k = frame.index
+            guess = world_from_odom @ odom if not keyframes else \
+                graph.pose(keyframes[-1]) @ (np.linalg.inv(keyframe_odom) @ odom)
+            walls = []
+            if observation is not None:
+                observations[k] = observation
+                current = graph.poses()
+                current[k] = guess
+                offsets = {lm.id: _landmark_offset(graph, lm) for lm in landmarks}
+                extents = {lm.id: lm.extent(current) for lm in landmarks}
+                for wall in observation.walls:
+                    matched = associate(wall, guess, landmarks, offsets, extents, mapper.association)
+                    if matched is None:
+                        continue
+                    j, axis, sign = matched
+                    if j is None:
+                        j = len(landmarks)
+                        landmarks.append(Landmark(j, axis, sign))
+                    landmarks[j].observations.append((k, wall))
+                    normal_w = landmarks[j].normal_w
+                    walls.append((j, normal_w, wall.normal_c, wall.offset_m))
+            floor = None if observation is None else (observation.floor_normal_c, -observation.camera_height_m)
+            previous = keyframes[-1] if keyframes else None
+            between = None if previous is None else np.linalg.inv(keyframe_odom) @ odom
+            graph.add_keyframe(k, guess, previous, between, not lost_since_keyframe, floor, walls)
+            timings["graph"].append(1000.0 * (time.perf_counter() - t1))
+            keyframes.append(k)
+            keyframe_odom = odom.copy()
+            lost_since_keyframe = False
+        frame_indices.append(frame.index)
+        stamps.append(source.timestamps[frame.index])
+        anchors.append((keyframes[-1], np.linalg.inv(keyframe_odom) @ odom) if keyframes else None)
+        odometry_poses.append(odom.copy())
+        timings["frame"].append(1000.0 * (time.perf_counter() - started))
+        if progress is not None:
+            progress(len(frame_indices))
+
+    if world_from_odom is None:
+        from frame_parser.errors import InputError
+
+        raise InputError(f"{source.path}: no frame had a recoverable floor; nothing to map")
+    optimized = graph.poses()
+    first_key = keyframes[0]
+    world_poses, odometry_world = [], []
+    for anchor, odom_pose in zip(anchors, odometry_poses):
+        odometry_world.append(world_from_odom @ odom_pose)
+        if anchor is None:  # before the map started: hang it off the first keyframe by odometry
+            first_odom = np.linalg.inv(world_from_odom) @ optimized[first_key]
+            world_poses.append(optimized[first_key] @ np.linalg.inv(first_odom) @ odom_pose)
+        else:
+            key, key_from_camera = anchor
+            world_poses.append(optimized[key] @ key_from_camera)
+    odometry_keyposes = {k: world_from_odom @ odometry_poses[frame_indices.index(k)] for k in keyframes}
+
+    plan = _plan(landmarks, observations, optimized, {lm.id: _landmark_offset(graph, lm) for lm in landmarks}, config)
+    plan_odometry = _plan(landmarks, observations, odometry_keyposes, None, config)
+    timings["graph_update"] = list(graph.update_ms)
+    return MapResult(plan, plan_odometry, frame_indices, np.array(stamps), np.array(world_poses),
+                     np.array(odometry_world), keyframes, len(landmarks), lost, failures, timings)
+
+
+def _world_from_first(observation: KeyframeObservation) -> np.ndarray:
+    """world_from_camera of the first keyframe: its Manhattan axes, the floor at z = 0 below the camera."""
+    up = observation.floor_normal_c
+    walls = [w.normal_c for w in observation.walls]
+    # x along the first wall's normal made horizontal; with no wall, along the camera's view direction.
+    reference = walls[0] if walls else np.array([0.0, 0.0, 1.0])
+    x_axis = reference - (reference @ up) * up
+    if np.linalg.norm(x_axis) < 1e-6:
+        x_axis = np.array([1.0, 0.0, 0.0]) - up[0] * up
+    x_axis /= np.linalg.norm(x_axis)
+    y_axis = np.cross(up, x_axis)
+    camera_from_world = np.stack([x_axis, y_axis, up], axis=1)
+    pose = np.eye(4)
+    pose[:3, :3] = camera_from_world.T
+    pose[:3, 3] = (0.0, 0.0, observation.camera_height_m)
+    return pose
+
+
+def _landmark_offset(graph: WallGraph, landmark: Landmark) -> float:
+    normal, offset = graph.wall(landmark.id)
+    return float(offset * np.sign(normal @ landmark.normal_w))
+
+
+def _plan(landmarks: list[Landmark], observations: dict[int, KeyframeObservation], poses: dict[int, np.ndarray],
+          offsets: dict[int, float] | None, config: Config) -> FloorPlan:
+    """The plan from landmarks placed by ``poses``; offsets from the graph, or (None) the median observation."""
+    evidence = []
+    for lm in landmarks:
+        seen = [(k, obs) for k, obs in lm.observations if k in poses]
+        if not seen:
+            continue
+        stretches = np.concatenate([world_extent(obs, poses[k], lm.axis) for k, obs in seen]).reshape(-1, 2)
+        offset = offsets[lm.id] if offsets is not None else \
+            float(np.median([world_offset(obs, poses[k], lm.normal_w) for k, obs in seen]))
+        top = float(np.percentile([obs.z_range_m[1] for _, obs in seen], 90))
+        evidence.append(WallEvidence(lm.id, lm.axis, lm.sign, offset, stretches, frozenset(k for k, _ in seen), top))
+    fans, cameras = [], []
+    for k, obs in observations.items():
+        if k not in poses:
+            continue
+        pose = poses[k]
+        if len(obs.floor_fan_c):
+            fans.append((obs.floor_fan_c @ pose[:3, :3].T + pose[:3, 3])[:, :2])
+        cameras.append((pose[:2, 3], obs.ceiling_height_m))
+    return build_plan(evidence, fans, cameras, config.mapper.association, config.mapper.plan)

@@ -1,0 +1,169 @@
+"""The mapper: trajectory error, the wall graph correcting drift, the plan, the map and eval commands."""
+
+import json
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from mapper.association import Landmark, associate, snap_axis
+from mapper.config import AssociationConfig, GraphConfig, PlanConfig
+from mapper.evaluation.plan import room_scores, wall_scores
+from mapper.evaluation.trajectory import absolute_trajectory_error, rigid_alignment
+from mapper.graph import WallGraph
+from mapper.observe import WallObservation
+from mapper.plan import WallEvidence, build_plan, union_intervals
+from tests.test_cli import SPECS, assert_one_line_error, floorplan
+
+
+def pose(yaw_deg, x, y, z=1.4, pitch_deg=-15.0):
+    """world_from_camera: camera z forward at ``yaw`` (about world z), tilted down; world z up."""
+    camera_to_level = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])  # camera (x right, y down, z fwd) -> world
+    rotation = Rotation.from_euler("z", yaw_deg, degrees=True).as_matrix() @ camera_to_level \
+        @ Rotation.from_euler("x", pitch_deg, degrees=True).as_matrix()
+    out = np.eye(4)
+    out[:3, :3], out[:3, 3] = rotation, (x, y, z)
+    return out
+
+
+def test_rigid_alignment_recovers_a_transform():
+    rng = np.random.default_rng(0)
+    points = rng.normal(size=(50, 3))
+    truth = np.eye(4)
+    truth[:3, :3] = Rotation.from_euler("zyx", [30, 5, -10], degrees=True).as_matrix()
+    truth[:3, 3] = (1.0, -2.0, 0.5)
+    moved = points @ truth[:3, :3].T + truth[:3, 3]
+    assert np.allclose(rigid_alignment(points, moved), truth, atol=1e-9)
+
+
+def test_ate_is_invariant_to_a_rigid_motion_and_pairs_by_time():
+    stamps = np.arange(40) / 30.0
+    gt = np.array([pose(3 * i, 0.05 * i, 0.02 * i) for i in range(40)])
+    offset = pose(50, 3, -1)
+    estimate = np.array([offset @ p for p in gt])
+    estimate[:, :3, 3] += np.random.default_rng(1).normal(0, 0.01, (40, 3))
+    error = absolute_trajectory_error(stamps + 0.005, estimate, stamps, gt)
+    assert error.pairs == 40 and 0.005 < error.rmse_m < 0.02
+    with pytest.raises(ValueError):
+        absolute_trajectory_error(stamps + 10.0, estimate, stamps, gt)
+
+
+# A 6 x 4 m room: walls x = 0 (normal +x), x = 6 (-x), y = 0 (+y), y = 4 (-y); a camera circling inside.
+ROOM = [(0, +1.0, 0.0), (0, -1.0, 6.0), (1, +1.0, 0.0), (1, -1.0, 4.0)]  # (axis, sign of normal, coordinate)
+
+
+def observe_walls(world_from_camera):
+    """Exact wall planes (camera frame, n . x = d, normal toward the camera) of the room's four walls."""
+    out = []
+    camera_from_world = np.linalg.inv(world_from_camera)
+    for index, (axis, sign, coordinate) in enumerate(ROOM):
+        normal_w = np.zeros(3)
+        normal_w[axis] = sign
+        offset_w = sign * coordinate  # n . x = offset on the wall
+        normal_c = camera_from_world[:3, :3] @ normal_w
+        d_c = offset_w - normal_w @ world_from_camera[:3, 3]
+        out.append((index, normal_w, normal_c, d_c))
+    return out
+
+
+def test_wall_graph_corrects_odometry_drift():
+    truth = [pose(20 * k, 3 + 1.2 * np.cos(0.35 * k), 2 + 0.8 * np.sin(0.35 * k)) for k in range(18)]
+    drift = np.eye(4)
+    drift[:3, :3] = Rotation.from_euler("z", 1.5, degrees=True).as_matrix()  # 1.5 deg of yaw error per step
+    drift[:3, 3] = (0.02, -0.01, 0.0)
+    graph = WallGraph(GraphConfig())
+    odometry_pose = truth[0].copy()
+    odometry_poses = [odometry_pose.copy()]
+    for k, world_from_camera in enumerate(truth):
+        between = None
+        if k:
+            between = np.linalg.inv(truth[k - 1]) @ world_from_camera @ drift
+            odometry_pose = odometry_pose @ between
+            odometry_poses.append(odometry_pose.copy())
+        guess = truth[0] if k == 0 else graph.pose(k - 1) @ between
+        up_c = np.linalg.inv(world_from_camera)[:3, :3] @ np.array([0.0, 0.0, 1.0])
+        graph.add_keyframe(k, guess, k - 1 if k else None, between, True, (up_c, -world_from_camera[2, 3]),
+                           observe_walls(world_from_camera))
+    optimized = graph.poses()
+    graph_error = max(np.linalg.norm(optimized[k][:3, 3] - truth[k][:3, 3]) for k in range(18))
+    odometry_error = max(np.linalg.norm(odometry_poses[k][:3, 3] - truth[k][:3, 3]) for k in range(18))
+    assert odometry_error > 0.3  # the drift is real ...
+    assert graph_error < 0.05  # ... and the walls take it out
+    for j, (axis, sign, coordinate) in enumerate(ROOM):
+        normal, offset = graph.wall(j)
+        assert abs(normal[axis] - sign) < 1e-3 and abs(offset - sign * coordinate) < 0.03
+
+
+def test_association_matches_by_axis_offset_and_extent():
+    world_from_camera = pose(0, 3, 2, pitch_deg=0.0)
+    obs = WallObservation(np.array([0.0, 0.0, -1.0]), -2.0, np.array([[[-1.0, 1.4, 2.0], [1.0, 1.4, 2.0]]]),
+                          (0.0, 2.5), 1000)
+    config = AssociationConfig()
+    axis, sign = snap_axis(world_from_camera[:3, :3] @ obs.normal_c, config.axis_tolerance_deg)
+    assert (axis, sign) == (1, -1.0)  # the camera looks along +y at the wall y = 4
+    landmark = Landmark(0, 1, -1.0)
+    assert associate(obs, world_from_camera, [landmark], {0: -4.0}, {0: np.array([[1.0, 5.0]])}, config)[0] == 0
+    assert associate(obs, world_from_camera, [landmark], {0: -4.6}, {0: np.array([[1.0, 5.0]])}, config)[0] is None
+    assert associate(obs, world_from_camera, [landmark], {0: -4.0}, {0: np.array([[7.0, 9.0]])}, config)[0] is None
+
+
+def test_plan_snaps_corners_finds_the_door_and_the_room():
+    def evidence(j, axis, sign, coordinate, stretches):
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5)
+
+    walls = [evidence(0, 0, 1.0, 0.0, [[0.3, 3.8]]), evidence(1, 0, -1.0, 6.0, [[0.2, 3.7]]),
+             evidence(2, 1, 1.0, 0.0, [[0.25, 2.0], [2.9, 5.8]]),  # a 0.9 m door from x = 2 to 2.9
+             evidence(3, 1, -1.0, 4.0, [[0.1, 5.7]])]
+    fan = np.array([[0.0, 0.0], [6.0, 0.0], [6.0, 4.0], [0.0, 4.0]])
+    plan = build_plan(walls, [fan], [(np.array([3.0, 2.0]), 2.6)], AssociationConfig(), PlanConfig())
+    assert len(plan.walls) == 4
+    ends = sorted(round(v, 3) for w in plan.walls for s in w.segments for v in s)
+    assert {0.0, 4.0, 6.0} <= set(ends) and 0.3 not in ends  # every end moved onto a corner
+    assert len(plan.doors) == 1 and abs(plan.doors[0].width - 0.9) < 1e-6 and plan.doors[0].axis == "x"
+    assert len(plan.rooms) == 1 and abs(plan.rooms[0].area_m2 - 24.0) < 1.0 and plan.rooms[0].ceiling_height == 2.6
+    building = {"walls": [{"id": 0, "segment": [0, 0, 0, 4], "normal": [1, 0]},
+                          {"id": 1, "segment": [6, 0, 6, 4], "normal": [-1, 0]},
+                          {"id": 2, "segment": [0, 0, 6, 0], "normal": [0, 1], "openings": [[2.0, 2.9, 0.0, 2.1]]},
+                          {"id": 3, "segment": [0, 4, 6, 4], "normal": [0, -1]}],
+                "rooms": [{"id": 0, "name": "room", "polygon": [[0, 0], [6, 0], [6, 4], [0, 4]]}]}
+    seen = {"faces": [{"id": 0, "observed": [[0, 4]]}, {"id": 1, "observed": [[0, 4]]},
+                      {"id": 2, "observed": [[0, 2.0], [2.9, 6]]}, {"id": 3, "observed": [[0, 6]]}]}
+    scores = wall_scores(plan.to_dict(), building, seen)
+    assert scores["wall_precision"] > 0.99 and scores["wall_recall"] > 0.99
+    rooms = room_scores(plan.to_dict(), building, np.array([[3.0, 2.0]]))
+    assert rooms["room_mean_iou"] > 0.95 and rooms["room_f1"] == 1.0
+
+
+def test_union_intervals_closes_small_gaps_and_drops_slivers():
+    assert union_intervals(np.array([[0, 1], [1.1, 2], [3, 3.1], [5, 6]]), 0.2, 0.2) == [[0, 2], [5, 6]]
+
+
+def test_map_and_eval_end_to_end(tmp_path):
+    sim, out = tmp_path / "sim", tmp_path / "map"
+    assert floorplan("simulate", SPECS / "two_rooms.toml", "--out", sim, "--frames", 90).returncode == 0
+    result = floorplan("map", sim, "--out", out, "--poses", "gt", "--every", 2)
+    assert result.returncode == 0, result.stderr
+    for name in ("floorplan.json", "floorplan.svg", "floorplan.dxf", "trajectory.txt", "summary.json",
+                 "config.resolved.toml", "odometry_only/trajectory.txt"):
+        assert (out / name).is_file(), name
+    plan = json.loads((out / "floorplan.json").read_text())
+    assert plan["schema"] == "floorplan/1" and plan["units"] == "m" and plan["walls"]
+    for wall in plan["walls"]:
+        assert abs(np.linalg.norm(wall["normal"]) - 1) < 1e-9 and wall["segments"]
+    poses = [line for line in (out / "trajectory.txt").read_text().splitlines() if not line.startswith("#")]
+    assert len(poses) == 45 and all(len(line.split()) == 8 for line in poses)
+    scored = floorplan("eval", out, sim, "--json", tmp_path / "e.json")
+    assert scored.returncode == 0, scored.stderr
+    scores = json.loads((tmp_path / "e.json").read_text())["graph"]
+    assert scores["ate_rmse_m"] < 0.02  # ground-truth poses: the graph barely moves them
+    # Floors near what this 3 s look-around reaches (precision 0.95, recall 0.82, one room at IoU 0.55):
+    assert scores["wall_precision"] > 0.85 and scores["wall_recall"] > 0.7 and scores["room_f1"] == 1.0
+
+
+def test_map_errors_are_one_line(tmp_path):
+    assert_one_line_error(floorplan("map", tmp_path / "missing", "--out", tmp_path / "o"), "missing")
+    from tests.conftest import make_tum
+
+    folder = make_tum(tmp_path / "tum", n=3, groundtruth=False)
+    assert_one_line_error(floorplan("map", folder, "--out", tmp_path / "o", "--poses", "gt"), "ground-truth")
+    assert_one_line_error(floorplan("eval", tmp_path / "o", folder), "no trajectory.txt")

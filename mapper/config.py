@@ -108,6 +108,13 @@ class OdometryConfig:
     """Correspondences whose depths differ by more are outliers, m."""
     min_fitness: float = 0.25
     """Share of pixels with a correspondence below which tracking counts as lost."""
+    max_step_m: float = 0.1
+    """A frame-to-frame motion beyond this is implausible (3 m/s at 30 Hz): retried, else lost, m."""
+    max_step_deg: float = 10.0
+    """... or beyond this rotation, degrees (300 deg/s at 30 Hz)."""
+    degenerate_eigenvalue: float = 0.03
+    """Below this smallest eigenvalue of the normals' scatter, depth alone cannot pin translation
+    (corridor, lone wall) and intensity joins in ('hybrid')."""
 
 
 @dataclass(frozen=True)

@@ -3,8 +3,12 @@
 Open3D's multi-scale tensor RGB-D odometry (by default point-to-plane
 on depth at half resolution; ``method = "hybrid"`` adds intensity) tracks each frame against the previous one, seeded
 with the previous motion (constant velocity). A frame whose alignment fails
-(too few inlier correspondences) keeps the constant-velocity guess and is
-flagged, so that the graph can weaken that link instead of trusting it.
+(too few inlier correspondences, or a jump no hand-held camera makes between
+two frames, as when depth alone slides along the one wall filling the view)
+is retried with intensity and depth from no motion; a view whose surface
+normals leave a translation unobservable (a corridor, a lone wall; see
+:func:`geometric_degeneracy`) is tracked with intensity and depth at once; failing that it keeps the
+constant-velocity guess and is flagged, so that the graph weakens that link.
 
 Conventions: ``previous_from_current`` maps points of the current camera
 frame into the previous one; chaining them gives ``world_from_camera``.
@@ -66,6 +70,7 @@ class RGBDOdometry:
         self._method = {"hybrid": odometry.Method.Hybrid, "intensity": odometry.Method.Intensity,
                         "point_to_plane": odometry.Method.PointToPlane}[self.config.method]
         self._criteria = [odometry.OdometryConvergenceCriteria(int(n)) for n in self.config.iterations]
+        self._fallback = odometry.Method.Hybrid
         self._loss = odometry.OdometryLossParams(self.config.depth_outlier_m, 0.05, 0.1)
         self._previous = None
         self._velocity = np.eye(4)
@@ -83,20 +88,61 @@ class RGBDOdometry:
         previous, self._previous = self._previous, image
         if previous is None:
             return OdometryStep(np.eye(4), 1.0, True)
-        o3d = self._o3d
         guess = self._velocity
+        method = self._method
+        if method != self._fallback and geometric_degeneracy(frame.depth_m, frame.intrinsics) < \
+                self.config.degenerate_eigenvalue:
+            method = self._fallback  # too few surface orientations to pin translation: add intensity
+        transform, fitness = self._align(image, previous, guess, method)
+        ok = self._plausible(transform, fitness)
+        if not ok and self._method != self._fallback:
+            # Depth alone slides along a lone plane (a wall filling the view): intensity pins it.
+            transform, fitness = self._align(image, previous, np.eye(4), self._fallback)
+            ok = self._plausible(transform, fitness)
+        if not ok:
+            transform = guess if self._plausible(guess, 1.0) else np.eye(4)
+        self._velocity = transform
+        return OdometryStep(transform, fitness, ok)
+
+    def _align(self, image, previous, guess: np.ndarray, method) -> tuple[np.ndarray, float]:
+        o3d = self._o3d
         try:
             result = o3d.t.pipelines.odometry.rgbd_odometry_multi_scale(
                 image, previous, self._intrinsics, o3d.core.Tensor(guess), 1.0, self.config.depth_max_m,
-                self._criteria, self._method, self._loss)
-            transform, fitness = result.transformation.numpy().astype(np.float64), float(result.fitness)
+                self._criteria, method, self._loss)
+            return result.transformation.numpy().astype(np.float64), float(result.fitness)
         except RuntimeError:  # Open3D raises when too few pixels correspond
-            transform, fitness = guess, 0.0
-        ok = fitness >= self.config.min_fitness and bool(np.all(np.isfinite(transform)))
-        if not ok:
-            transform = guess
-        self._velocity = transform
-        return OdometryStep(transform, fitness, ok)
+            return guess, 0.0
+
+    def _plausible(self, transform: np.ndarray, fitness: float) -> bool:
+        """Enough correspondences and a motion a hand-held camera makes between two frames."""
+        if fitness < self.config.min_fitness or not np.all(np.isfinite(transform)):
+            return False
+        translation, rotation = motion_since(transform)
+        return translation <= self.config.max_step_m and rotation <= self.config.max_step_deg
+
+
+def geometric_degeneracy(depth_m: np.ndarray, intrinsics: CameraIntrinsics, grid: tuple[int, int] = (80, 60)) -> float:
+    """Smallest eigenvalue of the scatter of surface normals (mean n n^T) on a coarse grid, in [0, 1/3].
+
+    Point-to-plane alignment cannot see a translation orthogonal to every
+    normal in view: walking along a corridor (walls and floor only), or facing
+    a single wall. Near 0 means such a direction exists.
+    """
+    gw, gh = grid
+    depth = cv2.resize(depth_m.astype(np.float32), (gw, gh), interpolation=cv2.INTER_NEAREST)
+    step_u, step_v = intrinsics.width / gw, intrinsics.height / gh
+    u = ((np.arange(gw) + 0.5) * step_u - 0.5 - intrinsics.cx) / intrinsics.fx
+    v = ((np.arange(gh) + 0.5) * step_v - 0.5 - intrinsics.cy) / intrinsics.fy
+    points = np.stack([u[None, :] * depth, v[:, None] * depth, depth], axis=-1)
+    normals = np.cross(points[:-1, 1:] - points[:-1, :-1], points[1:, :-1] - points[:-1, :-1])
+    valid = (depth[1:, :-1] > 0) & (depth[:-1, 1:] > 0) & (depth[:-1, :-1] > 0)
+    normals = normals[valid]
+    length = np.linalg.norm(normals, axis=1)
+    normals = normals[length > 1e-9] / length[length > 1e-9, None]
+    if len(normals) < 10:
+        return 0.0
+    return float(np.linalg.eigvalsh(normals.T @ normals / len(normals))[0])
 
 
 def motion_since(reference_from_camera: np.ndarray) -> tuple[float, float]:

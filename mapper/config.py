@@ -108,10 +108,10 @@ class OdometryConfig:
     """Correspondences whose depths differ by more are outliers, m."""
     min_fitness: float = 0.25
     """Share of pixels with a correspondence below which tracking counts as lost."""
-    max_step_m: float = 0.1
-    """A frame-to-frame motion beyond this is implausible (3 m/s at 30 Hz): retried, else lost, m."""
-    max_step_deg: float = 10.0
-    """... or beyond this rotation, degrees (300 deg/s at 30 Hz)."""
+    max_speed_m_s: float = 3.0
+    """A frame-to-frame motion faster than this is implausible for a hand-held camera: retried, else lost, m/s."""
+    max_turn_deg_s: float = 300.0
+    """... or a turn faster than this, degrees/s."""
     degenerate_eigenvalue: float = 0.03
     """Below this smallest eigenvalue of the normals' scatter, depth alone cannot pin translation
     (corridor, lone wall) and intensity joins in ('hybrid')."""
@@ -139,6 +139,8 @@ class GraphConfig:
     """Translation error of one odometry link, m."""
     lost_factor: float = 20.0
     """An odometry link whose tracking failed gets its sigmas multiplied by this."""
+    gt_link_factor: float = 0.05
+    """With ground-truth poses (``--poses gt``) the links are this much tighter (1 mm): walls cannot move them."""
     wall_normal_rad: float = 0.03
     """Direction error of a wall the parser measured, rad (about 2 deg)."""
     wall_distance_m: float = 0.03

@@ -92,6 +92,7 @@ class WallGraph:
     # -- building ------------------------------------------------------------------------------
     def add_keyframe(self, k: int, world_from_camera_guess: np.ndarray, previous: int | None = None,
                      previous_from_camera: np.ndarray | None = None, tracking_ok: bool = True,
+                     link_scale: float = 1.0,
                      floor_c: tuple[np.ndarray, float] | None = None,
                      walls: list[tuple[int, np.ndarray, np.ndarray, float]] = ()) -> None:
         """Add keyframe ``k`` with its factors and update iSAM2.
@@ -106,6 +107,8 @@ class WallGraph:
             The previous keyframe and the odometry between them.
         tracking_ok : bool
             False widens the odometry link (tracking failed somewhere along it).
+        link_scale : float
+            Multiplies the odometry sigmas (ground-truth poses: ``gt_link_factor``).
         floor_c : ((3,), float), optional
             The floor measured in the camera frame: unit normal (up) and d of n . x = d.
         walls : list of (landmark j, axis_w (3,), normal_c (3,), d)
@@ -121,7 +124,7 @@ class WallGraph:
             sigmas = np.r_[np.full(3, c.prior_rotation_rad), np.full(3, c.prior_translation_m)]
             graph.add(gtsam.PriorFactorPose3(self._x(k), pose, gtsam.noiseModel.Diagonal.Sigmas(sigmas)))
         if previous is not None and previous_from_camera is not None:
-            scale = 1.0 if tracking_ok else c.lost_factor
+            scale = link_scale * (1.0 if tracking_ok else c.lost_factor)
             sigmas = scale * np.r_[np.full(3, c.odometry_rotation_rad), np.full(3, c.odometry_translation_m)]
             graph.add(gtsam.BetweenFactorPose3(self._x(previous), self._x(k),
                                                gtsam.Pose3(np.asarray(previous_from_camera, np.float64)),

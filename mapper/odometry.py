@@ -74,6 +74,8 @@ class RGBDOdometry:
         self._loss = odometry.OdometryLossParams(self.config.depth_outlier_m, 0.05, 0.1)
         self._previous = None
         self._velocity = np.eye(4)
+        self._time: float | None = None
+        self._dt = 1.0 / 30.0
 
     def _image(self, frame: RGBDFrame):
         o3d = self._o3d
@@ -86,8 +88,10 @@ class RGBDOdometry:
         """Motion from the previous frame to ``frame`` (identity for the first)."""
         image = self._image(frame)
         previous, self._previous = self._previous, image
+        dt, self._time = frame.timestamp - self._time if self._time is not None else 0.0, frame.timestamp
         if previous is None:
             return OdometryStep(np.eye(4), 1.0, True)
+        self._dt = dt if dt > 0 else 1.0 / 30.0
         guess = self._velocity
         method = self._method
         if method != self._fallback and geometric_degeneracy(frame.depth_m, frame.intrinsics) < \
@@ -115,11 +119,11 @@ class RGBDOdometry:
             return guess, 0.0
 
     def _plausible(self, transform: np.ndarray, fitness: float) -> bool:
-        """Enough correspondences and a motion a hand-held camera makes between two frames."""
+        """Enough correspondences and a motion a hand-held camera makes in the time between two frames."""
         if fitness < self.config.min_fitness or not np.all(np.isfinite(transform)):
             return False
         translation, rotation = motion_since(transform)
-        return translation <= self.config.max_step_m and rotation <= self.config.max_step_deg
+        return translation <= self.config.max_speed_m_s * self._dt and rotation <= self.config.max_turn_deg_s * self._dt
 
 
 def geometric_degeneracy(depth_m: np.ndarray, intrinsics: CameraIntrinsics, grid: tuple[int, int] = (80, 60)) -> float:

@@ -143,7 +143,8 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
             floor = None if observation is None else (observation.floor_normal_c, -observation.camera_height_m)
             previous = keyframes[-1] if keyframes else None
             between = None if previous is None else np.linalg.inv(keyframe_odom) @ odom
-            graph.add_keyframe(k, guess, previous, between, not lost_since_keyframe, floor, walls)
+            graph.add_keyframe(k, guess, previous, between, not lost_since_keyframe,
+                               mapper.graph.gt_link_factor if poses == "gt" else 1.0, floor, walls)
             timings["graph"].append(1000.0 * (time.perf_counter() - t1))
             keyframes.append(k)
             keyframe_odom = odom.copy()

@@ -82,8 +82,8 @@ def test_wall_graph_corrects_odometry_drift():
             odometry_poses.append(odometry_pose.copy())
         guess = truth[0] if k == 0 else graph.pose(k - 1) @ between
         up_c = np.linalg.inv(world_from_camera)[:3, :3] @ np.array([0.0, 0.0, 1.0])
-        graph.add_keyframe(k, guess, k - 1 if k else None, between, True, (up_c, -world_from_camera[2, 3]),
-                           observe_walls(world_from_camera))
+        graph.add_keyframe(k, guess, k - 1 if k else None, between, True, floor_c=(up_c, -world_from_camera[2, 3]),
+                           walls=observe_walls(world_from_camera))
     optimized = graph.poses()
     graph_error = max(np.linalg.norm(optimized[k][:3, 3] - truth[k][:3, 3]) for k in range(18))
     odometry_error = max(np.linalg.norm(odometry_poses[k][:3, 3] - truth[k][:3, 3]) for k in range(18))

@@ -1,12 +1,12 @@
 """``floorplan demo``: the main job on the embedded synthetic building.
 
-Until the mapper lands this simulates the building of
-``datasets/synthetic/office_corridor.toml`` (a tour through every room),
-reads the written sequence back through the TUM reader as any recording
-would be read, parses every ``--parse-every``-th frame with Taylor & Cowley's
-method, scores the parses against the ground truth, and draws what it holds:
-frames with their ground truth, the ground-truth plan with the camera's path,
-and one parse's stages sheet.
+Simulates the building of ``datasets/synthetic/office_corridor.toml`` (a
+tour through every room), reads the written sequence back through the TUM
+reader as any recording would be read, parses every ``--parse-every``-th
+frame with Taylor & Cowley's method and scores the parses, then maps the
+whole sequence twice — with the ground-truth poses (the mapping error alone)
+and with RGB-D odometry — writes each map as ``floorplan map`` does, scores
+them as ``floorplan eval`` does, and draws the maps over the true plan.
 """
 
 from __future__ import annotations
@@ -98,6 +98,30 @@ def run(args) -> int:
 
         shutil.copyfile(parse_dir / "frames" / frame_name(telling[0]) / "stages.png", stages_png)
 
+    from mapper.evaluation.plan import evaluate_map, transform_plan
+    from mapper.export.outputs import map_summary, write_map
+    from mapper.session import map_sequence
+    from mapper.viz.sheets import draw_map
+
+    maps = {}
+    for poses in ("gt", "odometry"):
+        map_dir = prepare_out_dir(out / f"map_{poses}")
+        t0 = time.perf_counter()
+        result = map_sequence(source, config, poses)
+        write_map(result, map_dir)
+        (map_dir / "summary.json").write_text(json.dumps(map_summary(result, source, poses,
+                                                                     time.perf_counter() - t0), indent=1) + "\n")
+        scores_map = evaluate_map(map_dir, sequence_dir)
+        (map_dir / "eval.json").write_text(json.dumps(scores_map, indent=1) + "\n")
+        graph_scores = scores_map["graph"]
+        aligned = transform_plan(json.loads((map_dir / "floorplan.json").read_text()),
+                                 np.array(graph_scores["plan_alignment"]))
+        estimate = result.world_from_camera[:, :3, 3] @ np.array(graph_scores["gt_from_estimate"])[:3, :3].T \
+            + np.array(graph_scores["gt_from_estimate"])[:3, 3]
+        picture = draw_map(plan, aligned, trajectory, estimate[:, :2])
+        cv2.imwrite(str(out / f"map_{poses}.png"), cv2.cvtColor(picture, cv2.COLOR_RGB2BGR))
+        maps[poses] = (map_dir, scores_map, len(result.keyframes))
+
     print(f"demo: read back {info['frames']} frames ({info['resolution'][0]}x{info['resolution'][1]}, "
           f"{info['duration_s']:.1f} s, ground truth for {info['ground_truth_frames']})")
     print(f"demo: building: {summary['rooms']} rooms, {summary['wall_faces']} wall faces, {summary['doors']} doors")
@@ -112,6 +136,16 @@ def run(args) -> int:
     print(f"demo: parser on {scores['frames']} frames: pixel accuracy {100 * scores['pixel_accuracy_mean']:.1f} %, "
           f"fully correct {scores['fully_correct']}, one wall wrong {scores['one_error']}, two or more "
           f"{scores['two_or_more']}; median {np.median(timings):.0f} ms per frame")
+    for poses, (map_dir, scores_map, keyframes) in maps.items():
+        print(f"  {map_dir}/    map with {'ground-truth' if poses == 'gt' else 'odometry'} poses: floorplan.json/.svg/.dxf, "
+              f"trajectory.txt, summary.json, eval.json ({keyframes} keyframes); picture {out / f'map_{poses}.png'}")
+    print(f"demo: {'map':22}{'ATE cm':>9}{'wall P':>9}{'wall R':>9}{'wall F1':>9}{'room IoU':>10}{'room F1':>9}")
+    for poses, (_, scores_map, _) in maps.items():
+        for label, title in (("graph", "graph"), ("odometry_only", "odometry alone")):
+            r = scores_map[label]
+            name = f"{'gt poses' if poses == 'gt' else 'odometry'}, {title}"
+            print(f"demo: {name:22}{100 * r['ate_rmse_m']:9.1f}{r['wall_precision']:9.2f}{r['wall_recall']:9.2f}"
+                  f"{r['wall_f1']:9.2f}{r['room_mean_iou']:10.2f}{r['room_f1']:9.2f}")
     print(f"demo: done in {time.perf_counter() - started:.0f} s")
     return 0
 

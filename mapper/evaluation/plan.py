@@ -208,6 +208,7 @@ def evaluate_map(pred_dir, gt_path, max_dt_s: float = 0.02) -> dict:
         if building is not None and seen is not None:
             alignment = plan_alignment(stamps, poses, source.timestamps, gt_poses, max_dt_s)
             plan = transform_plan(json.loads((folder / "floorplan.json").read_text()), alignment)
+            scores["plan_alignment"] = np.round(alignment, 9).tolist()
             scores.update(wall_scores(plan, building, seen))
             scores.update(room_scores(plan, building, gt_poses[finite][:, :2, 3]))
         result[label] = scores

@@ -1,0 +1,89 @@
+"""Speed and scale of the mapper, end to end and per component.
+
+    python benchmarks/map_sequence.py [--source SOURCE] [--frames 1200] [--poses odometry|gt] [--json PATH]
+
+Without ``--source`` it simulates a tour of the embedded office_corridor
+building at 30 Hz (``--frames`` of it, rendered before any timing) and maps
+it. Reports frames per second end to end, the median milliseconds per
+component (odometry per frame; parse and graph per keyframe), the iSAM2
+update time around 100, 500 and 1,000 keyframes (it should stay flat as the
+map grows), and the peak resident memory. One process (this first version
+does not yet run the parser in a second worker).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import resource
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--source", help="a recording (default: simulate the office_corridor tour)")
+    parser.add_argument("--frames", type=int, default=1200, help="frames to simulate (default 1200)")
+    parser.add_argument("--poses", choices=("odometry", "gt"), default="odometry")
+    parser.add_argument("--json", metavar="PATH")
+    args = parser.parse_args()
+
+    import dataclasses
+
+    from mapper.config import load_config
+    from mapper.session import map_sequence
+    from mapper.sources import open_source
+    from mapper.sources.synthetic.source import SyntheticSource, parse_synthetic
+    from mapper.sources.synthetic.writer import write_simulation
+
+    config = load_config(None)
+    source_name = args.source
+    if source_name is None:
+        spec, seed = parse_synthetic(str(ROOT / "datasets" / "synthetic" / "office_corridor.toml"))
+        sim_config = dataclasses.replace(config, simulation=dataclasses.replace(config.simulation, frames=args.frames))
+        folder = Path(tempfile.mkdtemp(prefix="map_sequence_"))
+        write_simulation(SyntheticSource(spec, sim_config, seed, "office_corridor"), folder, workers=2)
+        source_name = str(folder)
+    source = open_source(source_name, config=config)
+    started = time.perf_counter()
+    result = map_sequence(source, config, args.poses)
+    seconds = time.perf_counter() - started
+    updates = result.timings_ms["graph_update"]
+
+    def around(n: int):
+        if len(updates) < n:
+            return None
+        window = updates[max(0, n - 10):n + 10]
+        return round(float(np.median(window)), 2)
+
+    record = {
+        "benchmark": "map_sequence", "source": source_name, "poses": args.poses,
+        "frames": len(result.frame_indices), "keyframes": len(result.keyframes), "seconds": round(seconds, 2),
+        "frames_per_s": round(len(result.frame_indices) / seconds, 2),
+        "median_ms": {k: round(float(np.median(v)), 2) for k, v in result.timings_ms.items() if v},
+        "isam2_update_ms_at_keyframes": {str(n): around(n) for n in (100, 500, 1000)},
+        "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
+        "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                                 cwd=ROOT).stdout.strip(),
+        "python": platform.python_version(),
+    }
+    print(f"{record['frames']} frames, {record['keyframes']} keyframes in {seconds:.1f} s: "
+          f"{record['frames_per_s']:.1f} frames/s end to end (one process)")
+    for name, value in record["median_ms"].items():
+        print(f"  {name:14} {value:8.1f} ms median")
+    print(f"  iSAM2 update at 100 / 500 / 1000 keyframes: "
+          + " / ".join(str(v) for v in record["isam2_update_ms_at_keyframes"].values()) + " ms")
+    print(f"  peak memory {record['peak_rss_mb']:.0f} MB")
+    if args.json:
+        Path(args.json).write_text(json.dumps(record, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -185,6 +185,12 @@ class PlanConfig:
     """A wall appears in the plan when at least this many keyframes observed it."""
     max_range_m: float = 5.0
     """Wall extents from the layout are trusted up to this distance from the camera, m."""
+    max_inferred_m: float = 1.0
+    """... and up to this far past the wall's measured segments (a wall continued behind furniture), m."""
+    max_seen_through: float = 0.7
+    """A wall piece whose floor just behind was seen through it by this share of its length is furniture."""
+    behind_m: float = 0.3
+    """... 'just behind': this far behind the wall (more than a partition's thickness), m."""
     close_gap_m: float = 0.25
     """Gaps in a wall's extent narrower than this are closed, m."""
     min_segment_m: float = 0.2

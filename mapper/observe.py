@@ -6,7 +6,8 @@ stretches of it the frame supports, and the patch of floor the frame saw,
 as a fan polygon from the camera to the layout's walls. Wall stretches come
 from the parser's wall segments (Sec. II-D, observed pixels) and from the
 spans of the dynamic programme (Sec. II-F), which continue a wall behind
-furniture; the latter are trusted up to ``max_range_m`` from the camera.
+furniture; the latter are trusted up to ``max_range_m`` from the camera and
+up to ``max_inferred_m`` beyond the wall's measured segments.
 
 All geometry stays in the camera frame so that the graph can move the
 keyframe and everything it saw moves with it.
@@ -73,7 +74,8 @@ class KeyframeObservation:
     floor_fan_c: np.ndarray
 
 
-def observe(parse: FrameParse, max_range_m: float = 5.0, fan_step_rad: float = 0.05) -> KeyframeObservation | None:
+def observe(parse: FrameParse, max_range_m: float = 5.0, max_inferred_m: float = 1.0,
+            fan_step_rad: float = 0.05) -> KeyframeObservation | None:
     """Reduce a parse to a :class:`KeyframeObservation`; None when the frame has no floor."""
     manhattan = parse.manhattan
     if not manhattan.found:
@@ -111,6 +113,13 @@ def observe(parse: FrameParse, max_range_m: float = 5.0, fan_step_rad: float = 0
             if len(ends) == 2 and abs(ends[1] - ends[0]) > 1e-6:
                 stretches.setdefault(index, []).append((min(ends), max(ends)))
     if parse.walls is not None:
+        for index, pieces in list(stretches.items()):
+            # The layout may continue a wall behind furniture, but not indefinitely past what was measured.
+            measured = parse.walls.walls[index].segments_m
+            if measured:
+                lo, hi = measured[0][0] - max_inferred_m, measured[-1][1] + max_inferred_m
+                pieces = [(max(a, lo), min(b, hi)) for a, b in pieces if min(b, hi) > max(a, lo)]
+            stretches[index] = pieces
         for index, pieces in stretches.items():
             wall = parse.walls.walls[index]
             ends = []

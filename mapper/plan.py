@@ -158,9 +158,13 @@ def build_plan(evidence: list[WallEvidence], floor_fans_w: list[np.ndarray], cam
         Each keyframe's camera position and the ceiling height it measured.
     """
     walls = [e for e in merge_evidence(evidence, association, config) if len(e.keyframes) >= config.min_keyframes]
+    fans = [np.asarray(f, np.float64).reshape(-1, 2) for f in floor_fans_w]
+    cameras = [np.asarray(xy, np.float64) for xy, _ in cameras_w]
     lines = []  # (evidence, coordinate along its axis, pieces)
     for e in walls:
         pieces = union_intervals(e.stretches, config.close_gap_m, config.min_segment_m)
+        pieces = [piece for piece in pieces
+                  if _seen_through(e, e.offset * e.sign, piece, fans, cameras, config) <= config.max_seen_through]
         if pieces:
             lines.append((e, e.offset * e.sign, pieces))
     _snap_corners(lines, config.corner_snap_m)
@@ -188,6 +192,47 @@ def build_plan(evidence: list[WallEvidence], floor_fans_w: list[np.ndarray], cam
                                    (0.0, float(e.top_m)), len(e.keyframes)))
     rooms = _rooms(plan_walls, doors, floor_fans_w, cameras_w, config)
     return FloorPlan(tuple(plan_walls), tuple(doors), tuple(rooms))
+
+
+def _inside(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """(N,) bool: points (N, 2) inside a polygon (P, 2), even-odd rule."""
+    x, y = points[:, 0:1], points[:, 1:2]
+    x0, y0 = polygon[:, 0][None], polygon[:, 1][None]
+    x1, y1 = np.roll(polygon[:, 0], -1)[None], np.roll(polygon[:, 1], -1)[None]
+    crosses = ((y0 > y) != (y1 > y)) & (x < (x1 - x0) * (y - y0) / np.where(y1 != y0, y1 - y0, 1e-12) + x0)
+    return crosses.sum(axis=1) % 2 == 1
+
+
+def _seen_through(e: "WallEvidence", coordinate: float, piece: list[float], fans: list[np.ndarray],
+                  cameras: list[np.ndarray], config: PlanConfig) -> float:
+    """Share of the floor just behind a wall piece that keyframes in front of it saw through it.
+
+    A wall hides what is behind it; a cabinet, a desk or a person standing in
+    a room does not hide the wall behind them from every keyframe. Points
+    ``behind_m`` behind the piece count as seen through when a keyframe whose
+    camera stands in front of the wall has them in its seen-floor fan along a
+    ray that crosses the piece. Keyframes behind the wall (the room on its
+    other side) do not count, so partitions keep both faces.
+    """
+    a, s = e.axis, e.sign
+    lo, hi = piece
+    step = 0.1
+    along = np.arange(lo + step / 2, hi, step)
+    if len(along) == 0:
+        return 0.0
+    points = np.empty((len(along), 2))
+    points[:, a] = coordinate - s * config.behind_m
+    points[:, 1 - a] = along
+    seen = np.zeros(len(along), bool)
+    for fan, camera in zip(fans, cameras):
+        if len(fan) < 3 or s * (camera[a] - coordinate) < config.behind_m:
+            continue
+        fraction = (coordinate - camera[a]) / (points[:, a] - camera[a])  # where the ray meets the wall line
+        crossing = camera[1 - a] + fraction * (points[:, 1 - a] - camera[1 - a])
+        through = (crossing >= lo) & (crossing <= hi) & ~seen
+        if through.any():
+            seen[through] |= _inside(points[through], fan)
+    return float(seen.mean())
 
 
 def _snap_corners(lines: list, snap_m: float) -> None:

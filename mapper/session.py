@@ -105,7 +105,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         if make_key:
             t0 = time.perf_counter()
             parse = parse_frame(frame, config.parser, config.sensor)
-            observation = observe(parse, mapper.plan.max_range_m)
+            observation = observe(parse, mapper.plan.max_range_m, mapper.plan.max_inferred_m)
             timings["parse"].append(1000.0 * (time.perf_counter() - t0))
             if observation is None:
                 failures.append((frame.index, parse.reason))

@@ -167,3 +167,21 @@ def test_map_errors_are_one_line(tmp_path):
     folder = make_tum(tmp_path / "tum", n=3, groundtruth=False)
     assert_one_line_error(floorplan("map", folder, "--out", tmp_path / "o", "--poses", "gt"), "ground-truth")
     assert_one_line_error(floorplan("eval", tmp_path / "o", folder), "no trajectory.txt")
+
+
+def test_a_wall_seen_through_is_furniture_and_is_dropped():
+    def evidence(j, axis, sign, coordinate, stretches):
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.0)
+
+    room = [evidence(0, 0, 1.0, 0.0, [[0, 4]]), evidence(1, 0, -1.0, 6.0, [[0, 4]]),
+            evidence(2, 1, 1.0, 0.0, [[0, 6]]), evidence(3, 1, -1.0, 4.0, [[0, 6]])]
+    cabinet = evidence(4, 0, -1.0, 4.0, [[1.0, 2.5]])  # a 1.5 m panel at x = 4 facing -x, inside the room
+    fan = np.array([[1.0, 2.0], [6.0, 0.0], [6.0, 4.0]])  # from (1, 2) the floor up to the far wall x = 6
+    cameras = [(np.array([1.0, 2.0]), None)] * 3
+    plan = build_plan(room + [cabinet], [fan] * 3, cameras, AssociationConfig(), PlanConfig())
+    assert len(plan.walls) == 4 and not any(w.normal == (-1.0, 0.0) and w.offset == -4.0 for w in plan.walls)
+    # Floor behind it seen only by cameras on its far side (another room): a partition, it stays.
+    behind = [(np.array([5.5, 2.0]), None)] * 3
+    fan_behind = np.array([[5.5, 2.0], [4.0, 0.5], [4.0, 3.0]])
+    kept = build_plan(room + [cabinet], [fan_behind] * 3, behind, AssociationConfig(), PlanConfig())
+    assert len(kept.walls) == 5

@@ -3,7 +3,7 @@
     python benchmarks/parse_frame.py [--source SOURCE] [--frames 50] [--warmup 3] [--cpu 0] [--config FILE]
                                      [--json PATH]
 
-One process pinned to one core (``sched_setaffinity``). For each frame, in the
+One process pinned to one core (``sched_setaffinity``, BLAS limited to one thread). For each frame, in the
 same run: our ``parse_frame`` (every stage timed) and what a user would reach
 for in Open3D — ``estimate_normals`` (KNN 30) plus ``detect_planar_patches``
 on the frame's point cloud. Medians after warm-up, and the ratio of the two.
@@ -22,7 +22,12 @@ import subprocess
 import time
 from pathlib import Path
 
-import numpy as np
+# One core means one core: BLAS thread pools started by importing numpy would
+# otherwise run on the other core (and wait on it when it is busy).
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+
+import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

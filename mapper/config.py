@@ -112,6 +112,8 @@ class OdometryConfig:
     """A frame-to-frame motion faster than this is implausible for a hand-held camera: retried, else lost, m/s."""
     max_turn_deg_s: float = 300.0
     """... or a turn faster than this, degrees/s."""
+    feature_guess: bool = True
+    """Start the dense alignment from an ORB + PnP estimate of the step (large or fast motions)."""
     degenerate_eigenvalue: float = 0.03
     """Below this smallest eigenvalue of the normals' scatter, depth alone cannot pin translation
     (corridor, lone wall) and intensity joins in ('hybrid')."""

@@ -75,6 +75,9 @@ class RGBDOdometry:
         self._previous = None
         self._velocity = np.eye(4)
         self._time: float | None = None
+        self._features = None
+        self._orb = cv2.ORB_create(nfeatures=1000)
+        self._matcher = cv2.BFMatcher(cv2.NORM_HAMMING, crossCheck=True)
         self._dt = 1.0 / 30.0
 
     def _image(self, frame: RGBDFrame):
@@ -93,6 +96,10 @@ class RGBDOdometry:
             return OdometryStep(np.eye(4), 1.0, True)
         self._dt = dt if dt > 0 else 1.0 / 30.0
         guess = self._velocity
+        if self.config.feature_guess:
+            features = self._feature_guess(frame)
+            if features is not None:
+                guess = features
         method = self._method
         if method != self._fallback and geometric_degeneracy(frame.depth_m, frame.intrinsics) < \
                 self.config.degenerate_eigenvalue:
@@ -107,6 +114,43 @@ class RGBDOdometry:
             transform = guess if self._plausible(guess, 1.0) else np.eye(4)
         self._velocity = transform
         return OdometryStep(transform, fitness, ok)
+
+    def _feature_guess(self, frame: RGBDFrame) -> np.ndarray | None:
+        """previous_from_current from ORB matches: previous 3D points against current pixels (PnP + RANSAC).
+
+        Dense alignment converges only from near the answer; a large step (a
+        quick turn, a low frame rate) starts it from this guess instead.
+        """
+        gray = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2GRAY)
+        keypoints, descriptors = self._orb.detectAndCompute(gray, None)
+        previous, self._features = self._features, (keypoints, descriptors, frame.depth_m)
+        if previous is None or descriptors is None or previous[1] is None or len(keypoints) < 20:
+            return None
+        prev_keypoints, prev_descriptors, prev_depth = previous
+        matches = self._matcher.match(prev_descriptors, descriptors)
+        if len(matches) < 20:
+            return None
+        k = frame.intrinsics
+        uv_prev = np.array([prev_keypoints[m.queryIdx].pt for m in matches])
+        uv_cur = np.array([keypoints[m.trainIdx].pt for m in matches])
+        rows = np.clip(np.round(uv_prev[:, 1]).astype(int), 0, k.height - 1)
+        cols = np.clip(np.round(uv_prev[:, 0]).astype(int), 0, k.width - 1)
+        z = prev_depth[rows, cols].astype(np.float64)
+        keep = (z > 0.3) & (z < self.config.depth_max_m)
+        if keep.sum() < 20:
+            return None
+        points = np.stack([(uv_prev[keep, 0] - k.cx) / k.fx * z[keep], (uv_prev[keep, 1] - k.cy) / k.fy * z[keep],
+                           z[keep]], axis=1)
+        ok, rvec, tvec, inliers = cv2.solvePnPRansac(points, uv_cur[keep], k.camera_matrix, None,
+                                                     reprojectionError=2.0, iterationsCount=100,
+                                                     flags=cv2.SOLVEPNP_EPNP)
+        if not ok or inliers is None or len(inliers) < 15:
+            return None
+        current_from_previous = np.eye(4)
+        current_from_previous[:3, :3] = cv2.Rodrigues(rvec)[0]
+        current_from_previous[:3, 3] = tvec.ravel()
+        guess = np.linalg.inv(current_from_previous)
+        return guess if self._plausible(guess, 1.0) else None
 
     def _align(self, image, previous, guess: np.ndarray, method) -> tuple[np.ndarray, float]:
         o3d = self._o3d

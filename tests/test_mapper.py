@@ -185,3 +185,22 @@ def test_a_wall_seen_through_is_furniture_and_is_dropped():
     fan_behind = np.array([[5.5, 2.0], [4.0, 0.5], [4.0, 3.0]])
     kept = build_plan(room + [cabinet], [fan_behind] * 3, behind, AssociationConfig(), PlanConfig())
     assert len(kept.walls) == 5
+
+
+def test_odometry_follows_a_synthetic_walk():
+    from mapper.config import OdometryConfig
+    from mapper.odometry import RGBDOdometry
+    from tests.conftest import synthetic_source
+
+    source = synthetic_source("office_corridor.toml", 24, views="tour")
+    odometry = RGBDOdometry(source.intrinsics, OdometryConfig())
+    errors, previous = [], None
+    for index in range(0, 24, 2):  # 15 Hz
+        frame = source[index]
+        step = odometry.track(frame)
+        truth = source.ground_truth_pose(index)
+        if previous is not None:
+            relative = np.linalg.inv(previous) @ truth
+            errors.append(np.linalg.norm((np.linalg.inv(relative) @ step.previous_from_current)[:3, 3]))
+        previous = truth
+    assert np.median(errors) < 0.005  # 5 mm per step at most (reached: 0.5 mm)

@@ -145,8 +145,9 @@ class GraphConfig:
     """With ground-truth poses (``--poses gt``) the links are this much tighter (1 mm): walls cannot move them."""
     wall_normal_rad: float = 0.03
     """Direction error of a wall the parser measured, rad (about 2 deg)."""
-    wall_distance_m: float = 0.03
-    """Distance error of a measured wall at 1 m, m ..."""
+    wall_distance_m: float = 0.1
+    """Distance error of a measured wall at 1 m, m (the sensor is better; the parser's planes are not:
+    curtains, skirting and furniture shift a wall by 5-10 cm on real frames) ..."""
     wall_distance_per_m2: float = 0.003
     """... growing with the square of the distance (the Kinect's depth error), m per m^2."""
     floor_normal_rad: float = 0.01

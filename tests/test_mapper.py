@@ -71,7 +71,7 @@ def test_wall_graph_corrects_odometry_drift():
     drift = np.eye(4)
     drift[:3, :3] = Rotation.from_euler("z", 1.5, degrees=True).as_matrix()  # 1.5 deg of yaw error per step
     drift[:3, 3] = (0.02, -0.01, 0.0)
-    graph = WallGraph(GraphConfig())
+    graph = WallGraph(GraphConfig(wall_distance_m=0.03))  # exact walls here: the sensor's own 3 cm, not the parser's
     odometry_pose = truth[0].copy()
     odometry_poses = [odometry_pose.copy()]
     for k, world_from_camera in enumerate(truth):

@@ -98,8 +98,7 @@ def gap(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def associate(observation: WallObservation, world_from_camera: np.ndarray, landmarks: list[Landmark],
-              offsets: dict[int, float], extents: dict[int, np.ndarray],
-              config: AssociationConfig) -> tuple[int | None, int, float] | None:
+              offsets: dict[int, float], extent_of, config: AssociationConfig) -> tuple[int | None, int, float] | None:
     """Match an observation to a landmark.
 
     Parameters
@@ -108,8 +107,10 @@ def associate(observation: WallObservation, world_from_camera: np.ndarray, landm
     world_from_camera : (4, 4)
         Current estimate of the observing keyframe.
     landmarks : list of Landmark
-    offsets, extents : dict
-        Current offset and extent (M, 2) of each landmark id.
+    offsets : dict
+        Current offset of each landmark id.
+    extent_of : callable
+        Landmark id -> its current extent (M, 2); called only for landmarks past the axis and offset gates.
     config : AssociationConfig
 
     Returns
@@ -131,7 +132,7 @@ def associate(observation: WallObservation, world_from_camera: np.ndarray, landm
         distance = abs(offsets[landmark.id] - offset)
         if distance > config.offset_gate_m or distance >= best_distance:
             continue
-        if gap(extent, extents.get(landmark.id, np.zeros((0, 2)))) > config.gap_gate_m:
+        if gap(extent, extent_of(landmark.id)) > config.gap_gate_m:
             continue
         best, best_distance = landmark.id, distance
     return best, axis, sign

@@ -52,7 +52,6 @@ class WallGraph:
         self._estimate = gtsam.Values()
         self._keyframes: list[int] = []
         self._walls: set[int] = set()
-        self._axes: dict[int, np.ndarray] = {}
         self._floor = False
         self.update_ms: list[float] = []
 
@@ -147,7 +146,6 @@ class WallGraph:
                 values.insert(self._w(j), gtsam.OrientedPlane3(gtsam.Unit3(np.asarray(axis_w, np.float64)), -offset))
                 graph.add(gtsam.OrientedPlane3DirectionPrior(self._w(j), np.r_[axis_w, 0.0],
                                                              gtsam.noiseModel.Isotropic.Sigma(2, c.manhattan_rad)))
-                self._axes[j] = np.asarray(axis_w, np.float64)
             measured = np.r_[normal, -d]
             noise = self._huber(self._wall_sigmas(abs(d)), measured, pose, self._w(j))
             graph.add(gtsam.OrientedPlane3Factor(measured, noise, self._x(k), self._w(j)))
@@ -159,9 +157,6 @@ class WallGraph:
         self._walls.update(j for j, *_ in walls)
 
     # -- reading -------------------------------------------------------------------------------
-    def has_wall(self, j: int) -> bool:
-        return j in self._walls
-
     def pose(self, k: int) -> np.ndarray:
         """(4, 4) optimized world_from_camera of keyframe ``k``."""
         return self._estimate.atPose3(self._x(k)).matrix()

@@ -120,15 +120,14 @@ def merge_evidence(evidence: list[WallEvidence], association: AssociationConfig,
             i = parent[i]
         return i
 
+    pieces = [union_intervals(e.stretches, plan.close_gap_m, 0.0) for e in evidence]
     for i, a in enumerate(evidence):
         for j in range(i + 1, len(evidence)):
             b = evidence[j]
             if a.axis != b.axis or a.sign != b.sign or abs(a.offset - b.offset) > association.merge_offset_m:
                 continue
-            pieces_a = union_intervals(a.stretches, plan.close_gap_m, 0.0)
-            pieces_b = union_intervals(b.stretches, plan.close_gap_m, 0.0)
             if any(lo <= hi2 + plan.close_gap_m and lo2 <= hi + plan.close_gap_m
-                   for lo, hi in pieces_a for lo2, hi2 in pieces_b):
+                   for lo, hi in pieces[i] for lo2, hi2 in pieces[j]):
                 parent[find(j)] = find(i)
     groups: dict[int, list[WallEvidence]] = {}
     for i, item in enumerate(evidence):
@@ -190,7 +189,7 @@ def build_plan(evidence: list[WallEvidence], floor_fans_w: list[np.ndarray], cam
         normal = (e.sign, 0.0) if e.axis == 0 else (0.0, e.sign)
         plan_walls.append(PlanWall(len(plan_walls), normal, float(e.offset), tuple(segments),
                                    (0.0, float(e.top_m)), len(e.keyframes)))
-    rooms = _rooms(plan_walls, doors, floor_fans_w, cameras_w, config)
+    rooms = _rooms(plan_walls, floor_fans_w, cameras_w, config)
     return FloorPlan(tuple(plan_walls), tuple(doors), tuple(rooms))
 
 
@@ -253,7 +252,7 @@ def _snap_corners(lines: list, snap_m: float) -> None:
                     piece[0], piece[1] = piece[1], piece[0]
 
 
-def _rooms(walls: list[PlanWall], doors: list[PlanDoor], fans_w: list[np.ndarray],
+def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
            cameras_w: list[tuple[np.ndarray, float | None]], config: PlanConfig) -> list[PlanRoom]:
     points = [np.asarray(f, np.float64).reshape(-1, 2) for f in fans_w if len(f) >= 3]
     segment_points = [np.array(s).reshape(2, 2) for w in walls for s in w.segments]

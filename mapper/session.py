@@ -128,9 +128,15 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                 current = graph.poses()
                 current[k] = guess
                 offsets = {lm.id: _landmark_offset(graph, lm) for lm in landmarks}
-                extents = {lm.id: lm.extent(current) for lm in landmarks}
+                extents: dict[int, np.ndarray] = {}
+
+                def extent_of(j: int) -> np.ndarray:  # computed when a candidate needs it, once per keyframe
+                    if j not in extents:
+                        extents[j] = landmarks[j].extent(current)
+                    return extents[j]
+
                 for wall in observation.walls:
-                    matched = associate(wall, guess, landmarks, offsets, extents, mapper.association)
+                    matched = associate(wall, guess, landmarks, offsets, extent_of, mapper.association)
                     if matched is None:
                         continue
                     j, axis, sign = matched
@@ -172,7 +178,8 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         else:
             key, key_from_camera = anchor
             world_poses.append(optimized[key] @ key_from_camera)
-    odometry_keyposes = {k: world_from_odom @ odometry_poses[frame_indices.index(k)] for k in keyframes}
+    odometry_by_frame = dict(zip(frame_indices, odometry_poses))
+    odometry_keyposes = {k: world_from_odom @ odometry_by_frame[k] for k in keyframes}
 
     plan = _plan(landmarks, observations, optimized, {lm.id: _landmark_offset(graph, lm) for lm in landmarks}, config)
     plan_odometry = _plan(landmarks, observations, odometry_keyposes, None, config)

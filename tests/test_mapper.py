@@ -102,9 +102,9 @@ def test_association_matches_by_axis_offset_and_extent():
     axis, sign = snap_axis(world_from_camera[:3, :3] @ obs.normal_c, config.axis_tolerance_deg)
     assert (axis, sign) == (1, -1.0)  # the camera looks along +y at the wall y = 4
     landmark = Landmark(0, 1, -1.0)
-    assert associate(obs, world_from_camera, [landmark], {0: -4.0}, {0: np.array([[1.0, 5.0]])}, config)[0] == 0
-    assert associate(obs, world_from_camera, [landmark], {0: -4.6}, {0: np.array([[1.0, 5.0]])}, config)[0] is None
-    assert associate(obs, world_from_camera, [landmark], {0: -4.0}, {0: np.array([[7.0, 9.0]])}, config)[0] is None
+    assert associate(obs, world_from_camera, [landmark], {0: -4.0}, lambda j: np.array([[1.0, 5.0]]), config)[0] == 0
+    assert associate(obs, world_from_camera, [landmark], {0: -4.6}, lambda j: np.array([[1.0, 5.0]]), config)[0] is None
+    assert associate(obs, world_from_camera, [landmark], {0: -4.0}, lambda j: np.array([[7.0, 9.0]]), config)[0] is None
 
 
 def test_plan_snaps_corners_finds_the_door_and_the_room():

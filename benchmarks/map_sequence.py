@@ -7,8 +7,9 @@ building at 30 Hz (``--frames`` of it, rendered before any timing) and maps
 it. Reports frames per second end to end, the median milliseconds per
 component (odometry per frame; parse and graph per keyframe), the iSAM2
 update time around 100, 500 and 1,000 keyframes (it should stay flat as the
-map grows), and the peak resident memory. One process (this first version
-does not yet run the parser in a second worker).
+map grows), and the peak resident memory of the mapping process and of the
+parse worker. ``--workers 0`` parses in the mapping loop (one core), the
+default 1 in a worker process beside it (both cores).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ def main() -> None:
     parser.add_argument("--source", help="a recording (default: simulate the office_corridor tour)")
     parser.add_argument("--frames", type=int, default=1200, help="frames to simulate (default 1200)")
     parser.add_argument("--poses", choices=("odometry", "gt"), default="odometry")
+    parser.add_argument("--workers", type=int, default=1, help="parse worker processes (0: in the loop)")
     parser.add_argument("--json", metavar="PATH")
     args = parser.parse_args()
 
@@ -44,6 +46,7 @@ def main() -> None:
     from mapper.sources.synthetic.writer import write_simulation
 
     config = load_config(None)
+    config = dataclasses.replace(config, mapper=dataclasses.replace(config.mapper, parse_workers=args.workers))
     source_name = args.source
     if source_name is None:
         spec, seed = parse_synthetic(str(ROOT / "datasets" / "synthetic" / "office_corridor.toml"))
@@ -69,18 +72,20 @@ def main() -> None:
         "frames_per_s": round(len(result.frame_indices) / seconds, 2),
         "median_ms": {k: round(float(np.median(v)), 2) for k, v in result.timings_ms.items() if v},
         "isam2_update_ms_at_keyframes": {str(n): around(n) for n in (100, 500, 1000)},
+        "parse_workers": args.workers,
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
+        "peak_rss_worker_mb": round(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0, 1),
         "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                                  cwd=ROOT).stdout.strip(),
         "python": platform.python_version(),
     }
     print(f"{record['frames']} frames, {record['keyframes']} keyframes in {seconds:.1f} s: "
-          f"{record['frames_per_s']:.1f} frames/s end to end (one process)")
+          f"{record['frames_per_s']:.1f} frames/s end to end ({args.workers} parse worker(s))")
     for name, value in record["median_ms"].items():
         print(f"  {name:14} {value:8.1f} ms median")
     print(f"  iSAM2 update at 100 / 500 / 1000 keyframes: "
           + " / ".join(str(v) for v in record["isam2_update_ms_at_keyframes"].values()) + " ms")
-    print(f"  peak memory {record['peak_rss_mb']:.0f} MB")
+    print(f"  peak memory {record['peak_rss_mb']:.0f} MB (mapping), {record['peak_rss_worker_mb']:.0f} MB (largest child)")
     if args.json:
         Path(args.json).write_text(json.dumps(record, indent=2) + "\n")
 

@@ -219,6 +219,10 @@ class MapperConfig:
     graph: GraphConfig = field(default_factory=GraphConfig)
     association: AssociationConfig = field(default_factory=AssociationConfig)
     plan: PlanConfig = field(default_factory=PlanConfig)
+    parse_workers: int = 1
+    """Processes that parse keyframes beside the mapping loop (0: parse in the loop, one core)."""
+    parse_queue: int = 3
+    """Keyframes waiting to be parsed before the loop waits (bounds memory and the graph's lag)."""
 
 
 @dataclass(frozen=True)

@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from frame_parser.pipeline import parse_frame
 from mapper.association import Landmark, associate, world_extent, world_offset
 from mapper.config import Config
 from mapper.graph import WallGraph
-from mapper.observe import KeyframeObservation, observe
+from mapper.keyframe_parsing import KeyframeParser
+from mapper.observe import KeyframeObservation
 from mapper.odometry import RGBDOdometry, is_keyframe
 from mapper.plan import FloorPlan, WallEvidence, build_plan
 from mapper.sources.base import FrameSource
@@ -75,93 +75,83 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     observations: dict[int, KeyframeObservation] = {}
     timings: dict[str, list[float]] = {"odometry": [], "parse": [], "graph": [], "frame": []}
     frame_indices, stamps, anchors, odometry_poses = [], [], [], []
-    keyframes: list[int] = []
+    keyframes: list[int] = []  # in the graph, in order
+    decided: dict[int, tuple[np.ndarray, bool]] = {}  # keyframe -> (its odometry pose, link trusted)
     odom = np.eye(4)  # camera pose in the odometry frame
-    keyframe_odom = None  # odometry pose of the last keyframe
+    keyframe_odom = None  # odometry pose of the last keyframe chosen
+    last_key = None
     previous_gt = None
     lost = 0
     lost_since_keyframe = False
     world_from_odom = None
     failures: list[tuple[int, str]] = []
 
-    for frame in source.frames(every=every, limit=limit):
-        started = time.perf_counter()
-        if odometry is not None:
-            step = odometry.track(frame)
-            odom = odom @ step.previous_from_current
-            lost += not step.ok
-            lost_since_keyframe |= not step.ok
-        else:
-            gt = source.ground_truth_pose(frame.index)
-            if gt is None:  # no ground truth for this frame: carry the last motion
-                gt = previous_gt if previous_gt is not None else np.eye(4)
-            odom = gt if previous_gt is None else odom @ (np.linalg.inv(previous_gt) @ gt)
-            previous_gt = gt
-        timings["odometry"].append(1000.0 * (time.perf_counter() - started))
+    def add_keyframe(k: int, result) -> bool:
+        """Put parsed keyframe ``k`` in the graph; False when the map has not started and ``k`` has no floor."""
+        nonlocal world_from_odom
+        observation, reason, parse_ms = result
+        timings["parse"].append(parse_ms)
+        if observation is None:
+            failures.append((k, reason))
+        key_odom, link_ok = decided.pop(k)
+        if world_from_odom is None:
+            if observation is None:  # the map starts at the first keyframe with a floor
+                return False
+            world_from_odom = _world_from_first(observation) @ np.linalg.inv(key_odom)
+        t1 = time.perf_counter()
+        previous = keyframes[-1] if keyframes else None
+        between = None if previous is None else np.linalg.inv(graph_odom[previous]) @ key_odom
+        guess = world_from_odom @ key_odom if previous is None else graph.pose(previous) @ between
+        walls = []
+        if observation is not None:
+            observations[k] = observation
+            walls = _associate_walls(observation, k, guess, graph, landmarks, mapper.association)
+        floor = None if observation is None else (observation.floor_normal_c, -observation.camera_height_m)
+        graph.add_keyframe(k, guess, previous, between, link_ok,
+                           mapper.graph.gt_link_factor if poses == "gt" else 1.0, floor, walls)
+        timings["graph"].append(1000.0 * (time.perf_counter() - t1))
+        keyframes.append(k)
+        graph_odom[k] = key_odom
+        return True
 
-        since = 0 if not keyframes else frame.index - keyframes[-1]
-        make_key = keyframe_odom is None or is_keyframe(np.linalg.inv(keyframe_odom) @ odom, since // max(every, 1),
-                                                       mapper.keyframes)
-        if make_key:
-            t0 = time.perf_counter()
-            parse = parse_frame(frame, config.parser, config.sensor)
-            observation = observe(parse, mapper.plan.max_range_m, mapper.plan.max_inferred_m)
-            timings["parse"].append(1000.0 * (time.perf_counter() - t0))
-            if observation is None:
-                failures.append((frame.index, parse.reason))
-            if world_from_odom is None:
-                if observation is None:  # the map starts at the first frame with a floor
-                    frame_indices.append(frame.index)
-                    stamps.append(source.timestamps[frame.index])
-                    anchors.append(None)
-                    odometry_poses.append(odom.copy())
-                    timings["frame"].append(1000.0 * (time.perf_counter() - started))
-                    continue
-                world_from_odom = _world_from_first(observation) @ np.linalg.inv(odom)
-            t1 = time.perf_counter()
-            k = frame.index
-            guess = world_from_odom @ odom if not keyframes else \
-                graph.pose(keyframes[-1]) @ (np.linalg.inv(keyframe_odom) @ odom)
-            walls = []
-            if observation is not None:
-                observations[k] = observation
-                current = graph.poses()
-                current[k] = guess
-                offsets = {lm.id: _landmark_offset(graph, lm) for lm in landmarks}
-                extents: dict[int, np.ndarray] = {}
+    graph_odom: dict[int, np.ndarray] = {}
+    with KeyframeParser(config, mapper.parse_workers, mapper.parse_queue) as parser:
+        for frame in source.frames(every=every, limit=limit):
+            started = time.perf_counter()
+            if odometry is not None:
+                step = odometry.track(frame)
+                odom = odom @ step.previous_from_current
+                lost += not step.ok
+                lost_since_keyframe |= not step.ok
+            else:
+                gt = source.ground_truth_pose(frame.index)
+                if gt is None:  # no ground truth for this frame: carry the last motion
+                    gt = previous_gt if previous_gt is not None else np.eye(4)
+                odom = gt if previous_gt is None else odom @ (np.linalg.inv(previous_gt) @ gt)
+                previous_gt = gt
+            timings["odometry"].append(1000.0 * (time.perf_counter() - started))
 
-                def extent_of(j: int) -> np.ndarray:  # computed when a candidate needs it, once per keyframe
-                    if j not in extents:
-                        extents[j] = landmarks[j].extent(current)
-                    return extents[j]
-
-                for wall in observation.walls:
-                    matched = associate(wall, guess, landmarks, offsets, extent_of, mapper.association)
-                    if matched is None:
-                        continue
-                    j, axis, sign = matched
-                    if j is None:
-                        j = len(landmarks)
-                        landmarks.append(Landmark(j, axis, sign))
-                    landmarks[j].observations.append((k, wall))
-                    normal_w = landmarks[j].normal_w
-                    walls.append((j, normal_w, wall.normal_c, wall.offset_m))
-            floor = None if observation is None else (observation.floor_normal_c, -observation.camera_height_m)
-            previous = keyframes[-1] if keyframes else None
-            between = None if previous is None else np.linalg.inv(keyframe_odom) @ odom
-            graph.add_keyframe(k, guess, previous, between, not lost_since_keyframe,
-                               mapper.graph.gt_link_factor if poses == "gt" else 1.0, floor, walls)
-            timings["graph"].append(1000.0 * (time.perf_counter() - t1))
-            keyframes.append(k)
-            keyframe_odom = odom.copy()
-            lost_since_keyframe = False
-        frame_indices.append(frame.index)
-        stamps.append(source.timestamps[frame.index])
-        anchors.append((keyframes[-1], np.linalg.inv(keyframe_odom) @ odom) if keyframes else None)
-        odometry_poses.append(odom.copy())
-        timings["frame"].append(1000.0 * (time.perf_counter() - started))
-        if progress is not None:
-            progress(len(frame_indices))
+            since = 0 if last_key is None else frame.index - last_key
+            if keyframe_odom is None or is_keyframe(np.linalg.inv(keyframe_odom) @ odom, since // max(every, 1),
+                                                    mapper.keyframes):
+                k = frame.index
+                decided[k] = (odom.copy(), not lost_since_keyframe)
+                last_key, keyframe_odom, lost_since_keyframe = k, odom.copy(), False
+                ready = parser.submit(k, frame)
+                if world_from_odom is None:  # until the map starts, wait: a keyframe without a floor is dropped
+                    ready += parser.drain()
+                for done, result in ready:
+                    if not add_keyframe(done, result):
+                        keyframe_odom = last_key = None
+            frame_indices.append(frame.index)
+            stamps.append(source.timestamps[frame.index])
+            anchors.append(None if last_key is None else (last_key, np.linalg.inv(keyframe_odom) @ odom))
+            odometry_poses.append(odom.copy())
+            timings["frame"].append(1000.0 * (time.perf_counter() - started))
+            if progress is not None:
+                progress(len(frame_indices))
+        for done, result in parser.drain():
+            add_keyframe(done, result)
 
     if world_from_odom is None:
         from frame_parser.errors import InputError
@@ -172,7 +162,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     world_poses, odometry_world = [], []
     for anchor, odom_pose in zip(anchors, odometry_poses):
         odometry_world.append(world_from_odom @ odom_pose)
-        if anchor is None:  # before the map started: hang it off the first keyframe by odometry
+        if anchor is None or anchor[0] not in optimized:  # before the map started: hang it off the first keyframe
             first_odom = np.linalg.inv(world_from_odom) @ optimized[first_key]
             world_poses.append(optimized[first_key] @ np.linalg.inv(first_odom) @ odom_pose)
         else:
@@ -186,6 +176,33 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     timings["graph_update"] = list(graph.update_ms)
     return MapResult(plan, plan_odometry, frame_indices, np.array(stamps), np.array(world_poses),
                      np.array(odometry_world), keyframes, len(landmarks), lost, failures, timings)
+
+
+def _associate_walls(observation: KeyframeObservation, k: int, guess: np.ndarray, graph: WallGraph,
+                     landmarks: list[Landmark], config) -> list:
+    """Match keyframe ``k``'s walls to landmarks (new ones when nothing matches); the graph's wall factors."""
+    current = graph.poses()
+    current[k] = guess
+    offsets = {lm.id: _landmark_offset(graph, lm) for lm in landmarks}
+    extents: dict[int, np.ndarray] = {}
+
+    def extent_of(j: int) -> np.ndarray:  # computed when a candidate needs it, once per keyframe
+        if j not in extents:
+            extents[j] = landmarks[j].extent(current)
+        return extents[j]
+
+    walls = []
+    for wall in observation.walls:
+        matched = associate(wall, guess, landmarks, offsets, extent_of, config)
+        if matched is None:
+            continue
+        j, axis, sign = matched
+        if j is None:
+            j = len(landmarks)
+            landmarks.append(Landmark(j, axis, sign))
+        landmarks[j].observations.append((k, wall))
+        walls.append((j, landmarks[j].normal_w, wall.normal_c, wall.offset_m))
+    return walls
 
 
 def _world_from_first(observation: KeyframeObservation) -> np.ndarray:

@@ -204,3 +204,23 @@ def test_odometry_follows_a_synthetic_walk():
             errors.append(np.linalg.norm((np.linalg.inv(relative) @ step.previous_from_current)[:3, 3]))
         previous = truth
     assert np.median(errors) < 0.005  # 5 mm per step at most (reached: 0.5 mm)
+
+
+def test_a_parse_worker_maps_as_the_loop_does():
+    import dataclasses
+
+    from mapper.config import Config
+    from mapper.session import map_sequence
+    from tests.conftest import synthetic_source
+
+    source = synthetic_source("two_rooms.toml", 40, views="tour")
+    runs = []
+    for workers in (0, 1):
+        base = Config()
+        config = dataclasses.replace(base, mapper=dataclasses.replace(base.mapper, parse_workers=workers))
+        runs.append(map_sequence(source, config, "gt", every=2))
+    in_loop, in_worker = runs
+    assert in_loop.keyframes == in_worker.keyframes and len(in_loop.keyframes) > 3
+    assert len(in_loop.plan.walls) == len(in_worker.plan.walls) > 0
+    # BLAS threads and Open3D's reductions differ between processes: equal to well under a millimetre.
+    assert np.abs(in_loop.world_from_camera - in_worker.world_from_camera).max() < 1e-4

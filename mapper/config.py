@@ -117,6 +117,14 @@ class OdometryConfig:
     degenerate_eigenvalue: float = 0.03
     """Below this smallest eigenvalue of the normals' scatter, depth alone cannot pin translation
     (corridor, lone wall) and intensity joins in ('hybrid')."""
+    keep_prediction: bool = True
+    """In such a view with no feature matches either (a blank wall), keep the constant-velocity motion along
+    the directions depth cannot see (Zhang et al. 2016); False: the aligner's answer in every direction."""
+    max_accel_m_s2: float = 5.0
+    """A step that departs from the constant-velocity prediction by more than this acceleration (or the
+    next) is re-aligned with the other method and the answer nearer the prediction kept, m/s^2 (0: off)."""
+    max_angular_accel_deg_s2: float = 300.0
+    """... the same for rotation, degrees/s^2 (a hand-held camera starting or stopping a turn)."""
 
 
 @dataclass(frozen=True)

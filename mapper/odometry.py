@@ -1,14 +1,20 @@
 """Frame-to-frame RGB-D odometry and keyframe selection (the mapper's front end).
 
 Open3D's multi-scale tensor RGB-D odometry (by default point-to-plane
-on depth at half resolution; ``method = "hybrid"`` adds intensity) tracks each frame against the previous one, seeded
-with the previous motion (constant velocity). A frame whose alignment fails
-(too few inlier correspondences, or a jump no hand-held camera makes between
-two frames, as when depth alone slides along the one wall filling the view)
-is retried with intensity and depth from no motion; a view whose surface
-normals leave a translation unobservable (a corridor, a lone wall; see
-:func:`geometric_degeneracy`) is tracked with intensity and depth at once; failing that it keeps the
-constant-velocity guess and is flagged, so that the graph weakens that link.
+on depth at half resolution; ``method = "hybrid"`` adds intensity) tracks
+each frame against the previous one, started from an ORB + PnP estimate of
+the step, or else from the previous motion (constant velocity).
+
+- A view whose surface normals leave a motion unobservable (a corridor, a
+  lone wall; :func:`alignment_information`) is tracked with intensity and
+  depth at once; with no feature matches either (a blank wall), the motion
+  along the blind directions is the prediction's (:func:`keep_observable`).
+- A step that departs from the prediction by more than a walking camera's
+  acceleration is aligned again with the other method; the answer nearer
+  the prediction is kept.
+- A step that fails (too few correspondences, or faster than a hand-held
+  camera moves) is retried with intensity and depth from no motion; failing
+  that it keeps the guess and is flagged, so that the graph weakens that link.
 
 Conventions: ``previous_from_current`` maps points of the current camera
 frame into the previous one; chaining them gives ``world_from_camera``.
@@ -67,8 +73,7 @@ class RGBDOdometry:
         core = self._o3d.core
         self._intrinsics = core.Tensor(matrix, core.Dtype.Float64)
         odometry = self._o3d.t.pipelines.odometry
-        self._method = {"hybrid": odometry.Method.Hybrid, "intensity": odometry.Method.Intensity,
-                        "point_to_plane": odometry.Method.PointToPlane}[self.config.method]
+        self._method = odometry_method(self._o3d, self.config.method)
         self._criteria = [odometry.OdometryConvergenceCriteria(int(n)) for n in self.config.iterations]
         self._fallback = odometry.Method.Hybrid
         self._loss = odometry.OdometryLossParams(self.config.depth_outlier_m, 0.05, 0.1)
@@ -95,16 +100,27 @@ class RGBDOdometry:
         if previous is None:
             return OdometryStep(np.eye(4), 1.0, True)
         self._dt = dt if dt > 0 else 1.0 / 30.0
-        guess = self._velocity
+        guess, featured = self._velocity, False
         if self.config.feature_guess:
             features = self._feature_guess(frame)
             if features is not None:
-                guess = features
+                guess, featured = features, True
         method = self._method
-        if method != self._fallback and geometric_degeneracy(frame.depth_m, frame.intrinsics) < \
-                self.config.degenerate_eigenvalue:
+        information = alignment_information(frame.depth_m, frame.intrinsics)
+        degenerate = information is None or \
+            np.linalg.eigvalsh(information[3:, 3:])[0] < self.config.degenerate_eigenvalue
+        if method != self._fallback and degenerate:
             method = self._fallback  # too few surface orientations to pin translation: add intensity
         transform, fitness = self._align(image, previous, guess, method)
+        if degenerate and not featured and information is not None and self.config.keep_prediction:
+            # No features either (a blank wall): the motion depth cannot see is the constant-velocity prediction's.
+            transform = keep_observable(guess, transform, information, self.config.degenerate_eigenvalue)
+        if self.config.max_accel_m_s2 > 0 and self._surprise(transform) > 1.0:
+            # A jolt no walking camera makes: try the other aligner and keep the answer nearer the prediction.
+            other = self._fallback if method != self._fallback else odometry_method(self._o3d, "point_to_plane")
+            candidate, candidate_fitness = self._align(image, previous, guess, other)
+            if self._surprise(candidate) < self._surprise(transform) and candidate_fitness >= self.config.min_fitness:
+                transform, fitness = candidate, candidate_fitness
         ok = self._plausible(transform, fitness)
         if not ok and self._method != self._fallback:
             # Depth alone slides along a lone plane (a wall filling the view): intensity pins it.
@@ -162,12 +178,55 @@ class RGBDOdometry:
         except RuntimeError:  # Open3D raises when too few pixels correspond
             return guess, 0.0
 
+    def _surprise(self, transform: np.ndarray) -> float:
+        """How far a step departs from the constant-velocity prediction, in units of the acceleration gates."""
+        translation, rotation = motion_since(np.linalg.inv(self._velocity) @ transform)
+        dt2 = self._dt ** 2
+        return max(translation / (self.config.max_accel_m_s2 * dt2),
+                   rotation / (self.config.max_angular_accel_deg_s2 * dt2))
+
     def _plausible(self, transform: np.ndarray, fitness: float) -> bool:
         """Enough correspondences and a motion a hand-held camera makes in the time between two frames."""
         if fitness < self.config.min_fitness or not np.all(np.isfinite(transform)):
             return False
         translation, rotation = motion_since(transform)
         return translation <= self.config.max_speed_m_s * self._dt and rotation <= self.config.max_turn_deg_s * self._dt
+
+
+def odometry_method(o3d, name: str):
+    """Open3D's odometry method enum for a config name."""
+    method = o3d.t.pipelines.odometry.Method
+    return {"hybrid": method.Hybrid, "intensity": method.Intensity, "point_to_plane": method.PointToPlane}[name]
+
+
+def alignment_information(depth_m: np.ndarray, intrinsics: CameraIntrinsics,
+                          grid: tuple[int, int] = (80, 60)) -> np.ndarray | None:
+    """Information matrix of point-to-plane alignment on this view, (6, 6), per point; None with too few normals.
+
+    The mean of J^T J over a coarse grid of the view's points p and surface
+    normals n, with J = [p x n, n] the derivative of a point-to-plane
+    residual by a small motion (rotation vector, translation) of the camera.
+    Its eigenvectors of near-zero eigenvalue are the motions depth cannot
+    see: along a corridor (walls and floor only), or sliding and spinning in
+    front of a lone wall (Zhang, Kaess & Singh, "On degeneracy of
+    optimization-based state estimation problems", ICRA 2016).
+    """
+    gw, gh = grid
+    depth = cv2.resize(depth_m.astype(np.float32), (gw, gh), interpolation=cv2.INTER_NEAREST)
+    step_u, step_v = intrinsics.width / gw, intrinsics.height / gh
+    u = ((np.arange(gw) + 0.5) * step_u - 0.5 - intrinsics.cx) / intrinsics.fx
+    v = ((np.arange(gh) + 0.5) * step_v - 0.5 - intrinsics.cy) / intrinsics.fy
+    points = np.stack([u[None, :] * depth, v[:, None] * depth, depth], axis=-1).astype(np.float64)
+    normals = np.cross(points[:-1, 1:] - points[:-1, :-1], points[1:, :-1] - points[:-1, :-1])
+    valid = (depth[1:, :-1] > 0) & (depth[:-1, 1:] > 0) & (depth[:-1, :-1] > 0)
+    normals, points = normals[valid], points[:-1, :-1][valid]
+    length = np.linalg.norm(normals, axis=1)
+    keep = length > 1e-9
+    normals, points = normals[keep] / length[keep, None], points[keep]
+    if len(normals) < 10:
+        return None
+    jacobian = np.concatenate([np.cross(points, normals), normals], axis=1)
+    return jacobian.T @ jacobian / len(jacobian)
 
 
 def geometric_degeneracy(depth_m: np.ndarray, intrinsics: CameraIntrinsics, grid: tuple[int, int] = (80, 60)) -> float:
@@ -177,20 +236,28 @@ def geometric_degeneracy(depth_m: np.ndarray, intrinsics: CameraIntrinsics, grid
     normal in view: walking along a corridor (walls and floor only), or facing
     a single wall. Near 0 means such a direction exists.
     """
-    gw, gh = grid
-    depth = cv2.resize(depth_m.astype(np.float32), (gw, gh), interpolation=cv2.INTER_NEAREST)
-    step_u, step_v = intrinsics.width / gw, intrinsics.height / gh
-    u = ((np.arange(gw) + 0.5) * step_u - 0.5 - intrinsics.cx) / intrinsics.fx
-    v = ((np.arange(gh) + 0.5) * step_v - 0.5 - intrinsics.cy) / intrinsics.fy
-    points = np.stack([u[None, :] * depth, v[:, None] * depth, depth], axis=-1)
-    normals = np.cross(points[:-1, 1:] - points[:-1, :-1], points[1:, :-1] - points[:-1, :-1])
-    valid = (depth[1:, :-1] > 0) & (depth[:-1, 1:] > 0) & (depth[:-1, :-1] > 0)
-    normals = normals[valid]
-    length = np.linalg.norm(normals, axis=1)
-    normals = normals[length > 1e-9] / length[length > 1e-9, None]
-    if len(normals) < 10:
-        return 0.0
-    return float(np.linalg.eigvalsh(normals.T @ normals / len(normals))[0])
+    information = alignment_information(depth_m, intrinsics, grid)
+    return 0.0 if information is None else float(np.linalg.eigvalsh(information[3:, 3:])[0])
+
+
+def keep_observable(guess: np.ndarray, aligned: np.ndarray, information: np.ndarray, threshold: float) -> np.ndarray:
+    """``aligned`` where the view constrains the motion, ``guess`` along the directions it does not.
+
+    The step from ``guess`` to ``aligned`` as a small motion (rotation vector,
+    translation) loses its components along the eigenvectors of
+    ``information`` whose eigenvalue is below ``threshold`` ("solution
+    remapping", Zhang et al. 2016): depth alone lets the estimate drift there
+    on noise, the prediction is the better answer.
+    """
+    delta = np.linalg.inv(guess) @ aligned
+    twist = np.r_[cv2.Rodrigues(np.ascontiguousarray(delta[:3, :3]))[0].ravel(), delta[:3, 3]]
+    values, vectors = np.linalg.eigh(information)
+    blind = vectors[:, values < threshold]
+    twist = twist - blind @ (blind.T @ twist)
+    step = np.eye(4)
+    step[:3, :3] = cv2.Rodrigues(twist[:3])[0]
+    step[:3, 3] = twist[3:]
+    return guess @ step
 
 
 def motion_since(reference_from_camera: np.ndarray) -> tuple[float, float]:

@@ -224,3 +224,22 @@ def test_a_parse_worker_maps_as_the_loop_does():
     assert len(in_loop.plan.walls) == len(in_worker.plan.walls) > 0
     # BLAS threads and Open3D's reductions differ between processes: equal to well under a millimetre.
     assert np.abs(in_loop.world_from_camera - in_worker.world_from_camera).max() < 1e-4
+
+
+def test_facing_a_blank_wall_keeps_the_predicted_slide_and_spin():
+    from frame_parser.frame import CameraIntrinsics
+    from mapper.odometry import alignment_information, geometric_degeneracy, keep_observable
+
+    intrinsics = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    wall = np.full((480, 640), 1.2)  # a wall 1.2 m ahead, filling the view
+    assert geometric_degeneracy(wall, intrinsics) < 0.01
+    information = alignment_information(wall, intrinsics)
+    guess = pose(3.0, 0.01, 0.0, 0.0, pitch_deg=0.0) @ np.linalg.inv(pose(0.0, 0.0, 0.0, 0.0, pitch_deg=0.0))
+    slide = np.eye(4)
+    slide[:3, :3] = Rotation.from_euler("z", 2.0, degrees=True).as_matrix()  # spin about the wall's normal
+    slide[:3, 3] = (0.05, -0.03, 0.02)  # slide along the wall (x, y) and a step toward it (z)
+    aligned = guess @ slide
+    kept = keep_observable(guess, aligned, information, 0.03)
+    step = np.linalg.inv(guess) @ kept
+    assert np.allclose(step[:2, 3], 0.0, atol=1e-3) and abs(step[2, 3] - 0.02) < 1e-3  # the step toward it stays
+    assert np.allclose(step[:3, :3], np.eye(3), atol=1e-3)

@@ -136,3 +136,109 @@ def associate(observation: WallObservation, world_from_camera: np.ndarray, landm
             continue
         best, best_distance = landmark.id, distance
     return best, axis, sign
+
+
+def rotation_about(axis: np.ndarray, angle_rad: float) -> np.ndarray:
+    """(3, 3) rotation by ``angle_rad`` about the unit ``axis`` (Rodrigues)."""
+    axis = np.asarray(axis, np.float64)
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + np.sin(angle_rad) * k + (1.0 - np.cos(angle_rad)) * (k @ k)
+
+
+def manhattan_snap(world_from_camera: np.ndarray, floor_normal_c: np.ndarray,
+                   walls: tuple[WallObservation, ...]) -> np.ndarray:
+    """The pose turned about its camera centre so that its floor faces up and its walls lie on the world axes.
+
+    A keyframe's own floor and walls fix its rotation up to a multiple of 90
+    degrees about the vertical (the Manhattan assumption); the multiple is the
+    one nearest the pose's estimate. So an odometry slip of up to 45 degrees
+    is undone before association, whatever the drift so far.
+    """
+    rotation = world_from_camera[:3, :3]
+    up_w = rotation @ np.asarray(floor_normal_c, np.float64)
+    axis = np.cross(up_w, [0.0, 0.0, 1.0])
+    sin = np.linalg.norm(axis)
+    tilt = np.eye(3) if sin < 1e-12 else rotation_about(axis / sin, np.arctan2(sin, up_w[2]))
+    rotation = tilt @ rotation
+    if walls:
+        residuals, weights = [], []
+        for wall in walls:
+            normal = rotation @ wall.normal_c
+            yaw = np.arctan2(normal[1], normal[0])
+            residuals.append((yaw + np.pi / 4) % (np.pi / 2) - np.pi / 4)  # from the nearest axis, (-45, 45] deg
+            weights.append(max(wall.points, 1))
+        order = np.argsort(residuals)
+        cumulative = np.cumsum(np.asarray(weights, np.float64)[order])
+        median = float(np.asarray(residuals)[order][np.searchsorted(cumulative, cumulative[-1] / 2)])
+        rotation = rotation_about(np.array([0.0, 0.0, 1.0]), -median) @ rotation
+    out = np.array(world_from_camera, np.float64, copy=True)
+    out[:3, :3] = rotation
+    return out
+
+
+def overlap(a: np.ndarray, b: np.ndarray) -> float:
+    """Length of ``a`` ((N, 2) intervals) that some interval of ``b`` ((M, 2)) covers, m (pairwise, capped)."""
+    if len(a) == 0 or len(b) == 0:
+        return 0.0
+    lo = np.maximum(a[:, None, 0], b[None, :, 0])
+    hi = np.minimum(a[:, None, 1], b[None, :, 1])
+    covered = np.clip(hi - lo, 0.0, None).sum(axis=1)
+    return float(np.minimum(covered, a[:, 1] - a[:, 0]).sum())
+
+
+def relocalize(walls: tuple[WallObservation, ...], world_from_camera: np.ndarray, landmarks: list[Landmark],
+               offsets: dict[int, float], extent_of, config: AssociationConfig) -> np.ndarray:
+    """World shift (x, y) of a keyframe that lays its walls onto the landmarks best (loop closure).
+
+    Odometry can slip by more than the offset gate (through a door, along a
+    featureless corridor); the walls seen afterwards then start new
+    landmarks and the map doubles. For each world axis, every pairing of an
+    observed wall with a landmark of the same normal proposes a shift; a
+    shift scores the length of observed wall it lays within ``inlier_m`` of
+    a landmark, along stretches the landmark was seen. The best shift, no
+    longer than ``max_shift_m`` and longer than the offset gate (shorter
+    ones are ordinary association's), is taken if it scores at least
+    ``min_overlap_m`` more than no shift does. Otherwise the shift is zero.
+    The session asks only after a doubtful odometry step (a degenerate view,
+    a jolt): a camera tracked well does not slip.
+    """
+    shift = np.zeros(2)
+    if config.max_shift_m <= 0:
+        return shift
+    by_axis: dict[int, list] = {0: [], 1: []}
+    for wall in walls:
+        snapped = snap_axis(world_normal(wall, world_from_camera), config.axis_tolerance_deg)
+        if snapped is None:
+            continue
+        axis, sign = snapped
+        normal = np.zeros(3)
+        normal[axis] = sign
+        by_axis[axis].append((sign, world_offset(wall, world_from_camera, normal),
+                              world_extent(wall, world_from_camera, axis)))
+    for axis, observed in by_axis.items():
+        pairs = []  # (observation index, shift along the axis, overlap length)
+        for i, (sign, offset, extent) in enumerate(observed):
+            for landmark in landmarks:
+                if landmark.axis != axis or landmark.sign != sign or landmark.id not in offsets:
+                    continue
+                delta = sign * (offsets[landmark.id] - offset)  # moving the camera by delta along +axis
+                if abs(delta) <= config.max_shift_m:
+                    length = overlap(extent, extent_of(landmark.id))
+                    if length > 0:
+                        pairs.append((i, delta, length))
+        if not pairs:
+            continue
+        table = np.array(pairs)
+
+        def score(delta: float) -> float:
+            near = table[np.abs(table[:, 1] - delta) <= config.inlier_m]
+            best: dict[int, float] = {}
+            for i, _, length in near:  # each observed wall counts once, with its best landmark
+                best[int(i)] = max(best.get(int(i), 0.0), length)
+            return sum(best.values())
+
+        best_score, _, best = max((score(d), -abs(d), d) for d in table[:, 1])
+        # Shifts within the offset gate are left to ordinary association and the graph.
+        if abs(best) > config.offset_gate_m and best_score >= score(0.0) + config.min_overlap_m:
+            shift[axis] = best
+    return shift

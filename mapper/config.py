@@ -114,7 +114,7 @@ class OdometryConfig:
     """... or a turn faster than this, degrees/s."""
     feature_guess: bool = True
     """Start the dense alignment from an ORB + PnP estimate of the step (large or fast motions)."""
-    degenerate_eigenvalue: float = 0.03
+    degenerate_eigenvalue: float = 0.06
     """Below this smallest eigenvalue of the normals' scatter, depth alone cannot pin translation
     (corridor, lone wall) and intensity joins in ('hybrid')."""
     keep_prediction: bool = True
@@ -125,6 +125,11 @@ class OdometryConfig:
     next) is re-aligned with the other method and the answer nearer the prediction kept, m/s^2 (0: off)."""
     max_angular_accel_deg_s2: float = 300.0
     """... the same for rotation, degrees/s^2 (a hand-held camera starting or stopping a turn)."""
+    coast_surprise: float = 5.0
+    """When both aligners depart from the prediction by more than this many times those gates (a door jamb
+    or blank panel filling the view), motion along weakly seen directions is the prediction's."""
+    weak_eigenvalue: float = 0.1
+    """... weakly seen: eigenvalue of the alignment information below this (see degenerate_eigenvalue)."""
 
 
 @dataclass(frozen=True)
@@ -186,6 +191,20 @@ class AssociationConfig:
     """Largest gap along the wall between an observation's extent and its landmark's, m."""
     merge_offset_m: float = 0.1
     """Landmarks with the same normal this close (and touching extents) are one wall, m."""
+    manhattan_snap: bool = True
+    """Turn each keyframe's pose so that its own floor faces up and its walls lie on the world axes before
+    association (rotation fixed to a multiple of 90 degrees by the Manhattan assumption)."""
+    slip_deg: float = 3.0
+    """A snap larger than this means odometry slipped: the keyframe's link to the previous one is loosened
+    (``graph.lost_factor``), degrees."""
+    max_shift_m: float = 0.8
+    """Loop closure: a keyframe may be moved this far to make its walls coincide with landmarks, m (0: off)."""
+    inlier_m: float = 0.06
+    """... a moved wall coincides with a landmark within this offset, m."""
+    min_overlap_m: float = 1.0
+    """... and lay at least this much more observed wall onto landmarks than not moving does, m."""
+    doubt_keyframes: int = 5
+    """... only this many keyframes after a doubtful odometry step (a slip shows when known walls come back)."""
 
 
 @dataclass(frozen=True)

@@ -46,11 +46,15 @@ class OdometryStep:
         Share of pixels with a correspondence (0 when not tracked).
     ok : bool
         False when tracking failed and ``previous_from_current`` is the constant-velocity guess.
+    doubtful : bool
+        The view constrained the motion poorly (degenerate normals) or the step departed from the
+        prediction: it may have slipped, so that a loop closure may soon have to undo it.
     """
 
     previous_from_current: np.ndarray
     fitness: float
     ok: bool
+    doubtful: bool = False
 
 
 class RGBDOdometry:
@@ -84,6 +88,8 @@ class RGBDOdometry:
         self._orb = cv2.ORB_create(nfeatures=1000)
         self._matcher = cv2.BFMatcher(cv2.NORM_HAMMING, crossCheck=True)
         self._dt = 1.0 / 30.0
+        self.coasted = 0
+        """Frames that took weakly seen motion from the prediction (both aligners unbelievable)."""
 
     def _image(self, frame: RGBDFrame):
         o3d = self._o3d
@@ -121,6 +127,10 @@ class RGBDOdometry:
             candidate, candidate_fitness = self._align(image, previous, guess, other)
             if self._surprise(candidate) < self._surprise(transform) and candidate_fitness >= self.config.min_fitness:
                 transform, fitness = candidate, candidate_fitness
+            if self._surprise(transform) > self.config.coast_surprise and information is not None:
+                # Neither is believable: along the directions this view constrains only weakly, take the prediction.
+                transform = keep_observable(self._velocity, transform, information, self.config.weak_eigenvalue)
+                self.coasted += 1
         ok = self._plausible(transform, fitness)
         if not ok and self._method != self._fallback:
             # Depth alone slides along a lone plane (a wall filling the view): intensity pins it.
@@ -128,8 +138,9 @@ class RGBDOdometry:
             ok = self._plausible(transform, fitness)
         if not ok:
             transform = guess if self._plausible(guess, 1.0) else np.eye(4)
+        doubtful = bool(degenerate or not ok or (self.config.max_accel_m_s2 > 0 and self._surprise(transform) > 1.0))
         self._velocity = transform
-        return OdometryStep(transform, fitness, ok)
+        return OdometryStep(transform, fitness, ok, doubtful)
 
     def _feature_guess(self, frame: RGBDFrame) -> np.ndarray | None:
         """previous_from_current from ORB matches: previous 3D points against current pixels (PnP + RANSAC).

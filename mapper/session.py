@@ -15,12 +15,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mapper.association import Landmark, associate, world_extent, world_offset
+from mapper.association import Landmark, associate, manhattan_snap, relocalize, world_extent, world_offset
 from mapper.config import Config
 from mapper.graph import WallGraph
 from mapper.keyframe_parsing import KeyframeParser
 from mapper.observe import KeyframeObservation
-from mapper.odometry import RGBDOdometry, is_keyframe
+from mapper.odometry import RGBDOdometry, is_keyframe, motion_since
 from mapper.plan import FloorPlan, WallEvidence, build_plan
 from mapper.sources.base import FrameSource
 
@@ -83,6 +83,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     previous_gt = None
     lost = 0
     lost_since_keyframe = False
+    doubt = 0  # keyframes still allowed to close loops past the gates after a doubtful odometry step
     world_from_odom = None
     failures: list[tuple[int, str]] = []
 
@@ -93,7 +94,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         timings["parse"].append(parse_ms)
         if observation is None:
             failures.append((k, reason))
-        key_odom, link_ok = decided.pop(k)
+        key_odom, link_ok, doubtful = decided.pop(k)
         if world_from_odom is None:
             if observation is None:  # the map starts at the first keyframe with a floor
                 return False
@@ -103,9 +104,14 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         between = None if previous is None else np.linalg.inv(graph_odom[previous]) @ key_odom
         guess = world_from_odom @ key_odom if previous is None else graph.pose(previous) @ between
         walls = []
+        if observation is not None and previous is not None and mapper.association.manhattan_snap:
+            snapped = manhattan_snap(guess, observation.floor_normal_c, observation.walls)
+            if motion_since(np.linalg.inv(guess) @ snapped)[1] > mapper.association.slip_deg:
+                link_ok = False  # odometry slipped: the walls place this keyframe, the link barely holds it
+            guess = snapped
         if observation is not None:
             observations[k] = observation
-            walls = _associate_walls(observation, k, guess, graph, landmarks, mapper.association)
+            walls, guess = _associate_walls(observation, k, guess, graph, landmarks, mapper.association, doubtful)
         floor = None if observation is None else (observation.floor_normal_c, -observation.camera_height_m)
         graph.add_keyframe(k, guess, previous, between, link_ok,
                            mapper.graph.gt_link_factor if poses == "gt" else 1.0, floor, walls)
@@ -123,6 +129,8 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                 odom = odom @ step.previous_from_current
                 lost += not step.ok
                 lost_since_keyframe |= not step.ok
+                if step.doubtful:  # a slip may follow: let the next few keyframes close loops past the gates
+                    doubt = mapper.association.doubt_keyframes
             else:
                 gt = source.ground_truth_pose(frame.index)
                 if gt is None:  # no ground truth for this frame: carry the last motion
@@ -135,7 +143,8 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
             if keyframe_odom is None or is_keyframe(np.linalg.inv(keyframe_odom) @ odom, since // max(every, 1),
                                                     mapper.keyframes):
                 k = frame.index
-                decided[k] = (odom.copy(), not lost_since_keyframe)
+                decided[k] = (odom.copy(), not lost_since_keyframe, doubt > 0)
+                doubt = max(doubt - 1, 0)
                 last_key, keyframe_odom, lost_since_keyframe = k, odom.copy(), False
                 ready = parser.submit(k, frame)
                 if world_from_odom is None:  # until the map starts, wait: a keyframe without a floor is dropped
@@ -179,10 +188,14 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
 
 
 def _associate_walls(observation: KeyframeObservation, k: int, guess: np.ndarray, graph: WallGraph,
-                     landmarks: list[Landmark], config) -> list:
-    """Match keyframe ``k``'s walls to landmarks (new ones when nothing matches); the graph's wall factors."""
+                     landmarks: list[Landmark], config, doubtful: bool = True) -> tuple[list, np.ndarray]:
+    """Match keyframe ``k``'s walls to landmarks (new ones when nothing matches).
+
+    Returns the graph's wall factors and the keyframe's pose guess, moved
+    onto known walls when odometry may have slipped (``doubtful``) past the
+    gates (loop closure).
+    """
     current = graph.poses()
-    current[k] = guess
     offsets = {lm.id: _landmark_offset(graph, lm) for lm in landmarks}
     extents: dict[int, np.ndarray] = {}
 
@@ -191,6 +204,11 @@ def _associate_walls(observation: KeyframeObservation, k: int, guess: np.ndarray
             extents[j] = landmarks[j].extent(current)
         return extents[j]
 
+    shift = relocalize(observation.walls, guess, landmarks, offsets, extent_of, config) if doubtful else np.zeros(2)
+    if np.any(shift):
+        guess = guess.copy()
+        guess[:2, 3] += shift  # the link to the previous keyframe stays: the graph spreads the correction
+    current[k] = guess
     walls = []
     for wall in observation.walls:
         matched = associate(wall, guess, landmarks, offsets, extent_of, config)
@@ -202,7 +220,7 @@ def _associate_walls(observation: KeyframeObservation, k: int, guess: np.ndarray
             landmarks.append(Landmark(j, axis, sign))
         landmarks[j].observations.append((k, wall))
         walls.append((j, landmarks[j].normal_w, wall.normal_c, wall.offset_m))
-    return walls
+    return walls, guess
 
 
 def _world_from_first(observation: KeyframeObservation) -> np.ndarray:

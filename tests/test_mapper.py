@@ -107,6 +107,46 @@ def test_association_matches_by_axis_offset_and_extent():
     assert associate(obs, world_from_camera, [landmark], {0: -4.0}, lambda j: np.array([[7.0, 9.0]]), config)[0] is None
 
 
+def test_a_keyframe_turned_by_a_slip_is_turned_back_onto_its_walls():
+    from mapper.association import manhattan_snap
+
+    truth = pose(30.0, 3, 2, pitch_deg=-10.0)
+    camera_from_world = np.linalg.inv(truth)[:3, :3]
+    up_c = camera_from_world @ np.array([0.0, 0.0, 1.0])
+    walls = (WallObservation(camera_from_world @ np.array([-1.0, 0.0, 0.0]), -2.0, np.zeros((0, 2, 3)), (0, 2.5), 900),
+             WallObservation(camera_from_world @ np.array([0.0, -1.0, 0.0]), -3.0, np.zeros((0, 2, 3)), (0, 2.5), 400))
+    slipped = truth.copy()
+    slipped[:3, :3] = Rotation.from_euler("zx", [25.0, 2.0], degrees=True).as_matrix() @ truth[:3, :3]
+    snapped = manhattan_snap(slipped, up_c, walls)
+    assert np.allclose(snapped[:3, :3], truth[:3, :3], atol=1e-9) and np.allclose(snapped[:3, 3], truth[:3, 3])
+    beyond = slipped.copy()  # past 45 degrees the nearest axis is the wrong one: turned by 90 degrees
+    beyond[:3, :3] = Rotation.from_euler("z", 50.0, degrees=True).as_matrix() @ truth[:3, :3]
+    wrong = manhattan_snap(beyond, up_c, walls)
+    assert np.allclose(wrong[:3, :3], Rotation.from_euler("z", 90.0, degrees=True).as_matrix() @ truth[:3, :3])
+
+
+def test_relocalize_moves_a_slipped_keyframe_back_onto_a_long_known_wall():
+    from mapper.association import relocalize
+
+    config = AssociationConfig()
+    world_from_camera = pose(0, 3, 2, pitch_deg=0.0)  # looking along +y at the wall y = 4, 2 m ahead
+    wall = WallObservation(np.array([0.0, 0.0, -1.0]), -2.0, np.array([[[-1.5, 1.4, 2.0], [1.5, 1.4, 2.0]]]),
+                           (0.0, 2.5), 1000)
+    landmarks = [Landmark(0, 1, -1.0), Landmark(1, 0, 1.0)]
+    offsets = {0: -4.0, 1: 0.0}  # the wall y = 4 seen from below, and x = 0
+    extents = {0: np.array([[0.5, 6.0]]), 1: np.array([[0.0, 4.0]])}
+    slipped = world_from_camera.copy()
+    slipped[1, 3] -= 0.5  # odometry slipped 0.5 m back, past the 0.3 m gate
+    shift = relocalize((wall,), slipped, landmarks, offsets, extents.__getitem__, config)
+    assert abs(shift[1] - 0.5) < 1e-9 and shift[0] == 0.0
+    assert relocalize((wall,), world_from_camera, landmarks, offsets, extents.__getitem__, config).tolist() == [0, 0]
+    short = WallObservation(wall.normal_c, -2.0, np.array([[[-0.3, 1.4, 2.0], [0.3, 1.4, 2.0]]]), (0.0, 2.5), 100)
+    assert not relocalize((short,), slipped, landmarks, offsets, extents.__getitem__, config).any()  # 0.6 m: too little
+    far = slipped.copy()
+    far[1, 3] -= 0.6  # 1.1 m: beyond max_shift_m
+    assert not relocalize((wall,), far, landmarks, offsets, extents.__getitem__, config).any()
+
+
 def test_plan_snaps_corners_finds_the_door_and_the_room():
     def evidence(j, axis, sign, coordinate, stretches):
         return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5)

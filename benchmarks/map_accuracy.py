@@ -57,7 +57,7 @@ def render(building: str, fps: float, frames: int | None, cache: Path) -> Path:
     spec, _ = parse_synthetic(spec_of(building))
     whole = tour_length(Building(spec), load_config(fps_config).simulation)
     count = whole if frames is None else min(frames, whole)
-    folder = cache / f"{building.replace(':', '_')}_{fps:g}hz" + ("" if count == whole else f"_{count}")
+    folder = cache / (f"{building.replace(':', '_')}_{fps:g}hz" + ("" if count == whole else f"_{count}"))
     if not (folder / "gt" / "seen.json").is_file():
         print(f"  rendering {building}: {count} frames at {fps:g} Hz -> {folder}", flush=True)
         floorplan("simulate", spec_of(building), "--out", folder, "--frames", count, "--config", fps_config)

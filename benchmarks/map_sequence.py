@@ -28,12 +28,46 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 
+class Repeated:
+    """A frame source played ``times`` times in a row, timestamps and frame indices running on."""
+
+    def __init__(self, source, times: int) -> None:
+        import numpy as np
+
+        self.source, self.n = source, len(source)
+        period = source.duration_s + (source.duration_s / max(self.n - 1, 1))
+        self.timestamps = np.concatenate([source.timestamps + k * period for k in range(times)])
+        self.intrinsics, self.path = source.intrinsics, source.path
+        self.has_ground_truth = source.has_ground_truth
+        self.skipped = source.skipped
+
+    def __len__(self) -> int:
+        return len(self.timestamps)
+
+    def __getitem__(self, index: int):
+        import dataclasses
+
+        return dataclasses.replace(self.source[index % self.n], index=index, timestamp=float(self.timestamps[index]))
+
+    def ground_truth_pose(self, index: int):
+        return self.source.ground_truth_pose(index % self.n)
+
+    def frames(self, every: int = 1, limit: int | None = None):
+        for count, index in enumerate(range(0, len(self), every)):
+            if limit is not None and count >= limit:
+                return
+            yield self[index]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--source", help="a recording (default: simulate the office_corridor tour)")
     parser.add_argument("--frames", type=int, default=1200, help="frames to simulate (default 1200)")
     parser.add_argument("--poses", choices=("odometry", "gt"), default="odometry")
     parser.add_argument("--workers", type=int, default=1, help="parse worker processes (0: in the loop)")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="play the recording this many times in a row (a tour that ends where it starts "
+                             "becomes a long run with revisits: how the graph scales)")
     parser.add_argument("--json", metavar="PATH")
     args = parser.parse_args()
 
@@ -55,6 +89,8 @@ def main() -> None:
         write_simulation(SyntheticSource(spec, sim_config, seed, "office_corridor"), folder, workers=2)
         source_name = str(folder)
     source = open_source(source_name, config=config)
+    if args.repeat > 1:
+        source = Repeated(source, args.repeat)
     started = time.perf_counter()
     result = map_sequence(source, config, args.poses)
     seconds = time.perf_counter() - started
@@ -68,7 +104,7 @@ def main() -> None:
 
     record = {
         "benchmark": "map_sequence", "source": source_name, "poses": args.poses,
-        "frames": len(result.frame_indices), "keyframes": len(result.keyframes), "seconds": round(seconds, 2),
+        "frames": len(result.frame_indices), "repeat": args.repeat, "keyframes": len(result.keyframes), "seconds": round(seconds, 2),
         "frames_per_s": round(len(result.frame_indices) / seconds, 2),
         "median_ms": {k: round(float(np.median(v)), 2) for k, v in result.timings_ms.items() if v},
         "isam2_update_ms_at_keyframes": {str(n): around(n) for n in (100, 500, 1000)},

@@ -68,11 +68,16 @@ def world_offset(observation: WallObservation, world_from_camera: np.ndarray, no
     return float(offset * np.sign(measured @ normal_w))
 
 
-def world_extent(observation: WallObservation, world_from_camera: np.ndarray, axis: int) -> np.ndarray:
-    """(K, 2) stretches of an observation along the wall, world coordinate ``1 - axis``, m."""
-    if len(observation.extent_c) == 0:
+def world_extent(observation: WallObservation, world_from_camera: np.ndarray, axis: int,
+                 stretches_c: np.ndarray | None = None) -> np.ndarray:
+    """(K, 2) stretches of an observation along the wall, world coordinate ``1 - axis``, m.
+
+    ``stretches_c`` (K, 2, 3) in place of the observation's ``extent_c`` (for instance its ``through_c``).
+    """
+    stretches_c = observation.extent_c if stretches_c is None else stretches_c
+    if len(stretches_c) == 0:
         return np.zeros((0, 2))
-    points = observation.extent_c.reshape(-1, 3) @ world_from_camera[:3, :3].T + world_from_camera[:3, 3]
+    points = stretches_c.reshape(-1, 3) @ world_from_camera[:3, :3].T + world_from_camera[:3, 3]
     along = points[:, 1 - axis].reshape(-1, 2)
     return np.sort(along, axis=1)
 

@@ -120,6 +120,9 @@ class OdometryConfig:
     keep_prediction: bool = True
     """In such a view with no feature matches either (a blank wall), keep the constant-velocity motion along
     the directions depth cannot see (Zhang et al. 2016); False: the aligner's answer in every direction."""
+    blind_damping: float = 0.8
+    """... the prediction's translation shrunk by this factor each such frame (a camera that stops in front
+    of a blank wall must not be carried on; 1: constant velocity)."""
     max_accel_m_s2: float = 5.0
     """A step that departs from the constant-velocity prediction by more than this acceleration (or the
     next) is re-aligned with the other method and the answer nearer the prediction kept, m/s^2 (0: off)."""
@@ -167,6 +170,9 @@ class GraphConfig:
     """Direction error of the measured floor, rad (large, well-fitted plane)."""
     floor_distance_m: float = 0.02
     """Camera height error from the floor plane, m."""
+    eye_height_m: float = 0.15
+    """A keyframe that sees no floor is held at the camera's usual height (the median it measured so far)
+    within this, m: a hand-held or head-worn camera stays within a hand's breadth of it (0: off)."""
     manhattan_rad: float = 0.005
     """How far a wall's (or the floor's) normal may leave its Manhattan axis, rad."""
     huber_k: float = 1.345
@@ -219,6 +225,8 @@ class PlanConfig:
     """... and up to this far past the wall's measured segments (a wall continued behind furniture), m."""
     max_seen_through: float = 0.7
     """A wall piece whose floor just behind was seen through it by this share of its length is furniture."""
+    min_through_keyframes: int = 2
+    """A wall is cut open where at least this many keyframes saw through it low down (a doorway)."""
     behind_m: float = 0.3
     """... 'just behind': this far behind the wall (more than a partition's thickness), m."""
     close_gap_m: float = 0.25
@@ -227,6 +235,10 @@ class PlanConfig:
     """Shorter wall pieces are dropped, m."""
     corner_snap_m: float = 0.5
     """A wall end this close to the line of a perpendicular wall is extended or trimmed to the corner, m."""
+    overhang_m: float = 0.0
+    """A wall end running on behind a perpendicular wall (an outside corner) by up to this is cut back, m
+    (0: off). Measured on office_corridor at 1.0: wall precision 0.90 -> 0.94, but cut ends leave corner
+    gaps that merge the corridor with an office (room IoU 0.92 -> 0.60); off until corners are joined."""
     door_width_m: tuple[float, float] = (0.6, 1.4)
     """A gap of this width inside a wall (or between its piece and a corner) is a door, m."""
     grid_m: float = 0.05
@@ -235,6 +247,8 @@ class PlanConfig:
     """Smaller free-space pieces are not rooms, m^2."""
     min_walled_fraction: float = 0.6
     """A room's outline runs along walls for at least this share (floor seen through a door is not a room)."""
+    seal_m: float = 0.2
+    """Rooms are cut by walls drawn this much longer at each end (a corner missed by a little still closes), m."""
 
 
 @dataclass(frozen=True)

@@ -93,7 +93,8 @@ class WallGraph:
                      previous_from_camera: np.ndarray | None = None, tracking_ok: bool = True,
                      link_scale: float = 1.0,
                      floor_c: tuple[np.ndarray, float] | None = None,
-                     walls: list[tuple[int, np.ndarray, np.ndarray, float]] = ()) -> None:
+                     walls: list[tuple[int, np.ndarray, np.ndarray, float]] = (),
+                     eye_height_m: float | None = None) -> None:
         """Add keyframe ``k`` with its factors and update iSAM2.
 
         Parameters
@@ -113,6 +114,9 @@ class WallGraph:
         walls : list of (landmark j, axis_w (3,), normal_c (3,), d)
             Wall measurements: landmark id, the landmark's world Manhattan axis
             (used when j is new), and the plane in the camera frame (n . x = d).
+        eye_height_m : float, optional
+            The camera's usual height above the floor; a keyframe without a
+            floor is held near it (``GraphConfig.eye_height_m`` sigma).
         """
         gtsam = _gtsam()
         c = self.config
@@ -138,6 +142,14 @@ class WallGraph:
             measured = np.r_[normal, -d]
             noise = self._huber(np.array([c.floor_normal_rad, c.floor_normal_rad, c.floor_distance_m]), measured,
                                 pose, self._f())
+            graph.add(gtsam.OrientedPlane3Factor(measured, noise, self._x(k), self._f()))
+        elif self._floor and eye_height_m is not None and c.eye_height_m > 0:
+            # No floor in view (a blank wall, a window): the camera is still carried at about the usual height,
+            # which keeps a drifting odometry from sinking it through the floor. Up in the camera frame is taken
+            # from the guess, so only the distance to the floor is constrained.
+            up_c = pose.rotation().matrix().T @ np.array([0.0, 0.0, 1.0])
+            measured = np.r_[up_c, eye_height_m]
+            noise = gtsam.noiseModel.Diagonal.Sigmas(np.array([1.0, 1.0, c.eye_height_m]))
             graph.add(gtsam.OrientedPlane3Factor(measured, noise, self._x(k), self._f()))
         for j, axis_w, normal, d in walls:
             if j not in self._walls and not values.exists(self._w(j)):

@@ -15,11 +15,13 @@ keyframe and everything it saw moves with it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from frame_parser.intervals import pixel_rays
 from frame_parser.pipeline import FrameParse
+from mapper.plan import subtract_intervals
 
 
 @dataclass(frozen=True)
@@ -38,6 +40,8 @@ class WallObservation:
         Heights above the floor its pixels span, m.
     points : int
         Pixels it was fitted from.
+    through_c : (J, 2, 3) float64
+        Stretches of the wall the frame saw through (an opening), same form as ``extent_c``.
     """
 
     normal_c: np.ndarray
@@ -45,6 +49,7 @@ class WallObservation:
     extent_c: np.ndarray
     z_range_m: tuple[float, float]
     points: int
+    through_c: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 3)))
 
 
 @dataclass(frozen=True)
@@ -75,8 +80,15 @@ class KeyframeObservation:
 
 
 def observe(parse: FrameParse, max_range_m: float = 5.0, max_inferred_m: float = 1.0,
-            fan_step_rad: float = 0.05) -> KeyframeObservation | None:
-    """Reduce a parse to a :class:`KeyframeObservation`; None when the frame has no floor."""
+            fan_step_rad: float = 0.05, through_heights_m: tuple[float, float] = (0.05, 0.7)) -> KeyframeObservation | None:
+    """Reduce a parse to a :class:`KeyframeObservation`; None when the frame has no floor.
+
+    A wall's stretches lose the places the frame saw through it: where rays
+    crossing the wall's plane low down (``through_heights_m`` above the
+    floor: below any window sill, within any door) measured a surface well
+    beyond it. That keeps a doorway a gap even when the layout closed it,
+    and drops the layout's stretches of a plane across open floor.
+    """
     manhattan = parse.manhattan
     if not manhattan.found:
         return None
@@ -120,19 +132,75 @@ def observe(parse: FrameParse, max_range_m: float = 5.0, max_inferred_m: float =
                 lo, hi = measured[0][0] - max_inferred_m, measured[-1][1] + max_inferred_m
                 pieces = [(max(a, lo), min(b, hi)) for a, b in pieces if min(b, hi) > max(a, lo)]
             stretches[index] = pieces
+        points_m = _points_m(parse, rotation)
         for index, pieces in stretches.items():
             wall = parse.walls.walls[index]
-            ends = []
-            for s0, s1 in pieces:
-                pair = np.zeros((2, 2))
-                pair[:, wall.axis] = wall.position_m
-                pair[:, 1 - wall.axis] = (s0, s1)
-                ends.append(to_camera(pair))
-            walls.append(WallObservation(wall.normal_c(rotation), wall.offset_m, np.array(ends).reshape(-1, 2, 3),
-                                         tuple(float(z) for z in wall.z_range_m), int(wall.points)))
+            through = _seen_through(points_m, wall.axis, wall.position_m, floor_z, through_heights_m)
+            pieces = subtract_intervals(pieces, through)
+
+            def on_wall(intervals):
+                ends = []
+                for s0, s1 in intervals:
+                    pair = np.zeros((2, 2))
+                    pair[:, wall.axis] = wall.position_m
+                    pair[:, 1 - wall.axis] = (s0, s1)
+                    ends.append(to_camera(pair))
+                return np.array(ends).reshape(-1, 2, 3)
+
+            walls.append(WallObservation(wall.normal_c(rotation), wall.offset_m, on_wall(pieces),
+                                         tuple(float(z) for z in wall.z_range_m), int(wall.points), on_wall(through)))
     return KeyframeObservation(parse.frame.index, manhattan.up_c.copy(), float(manhattan.camera_height_m),
                                manhattan.ceiling_height_m, tuple(walls), _floor_fan(parse, to_camera, max_range_m,
                                                                                      fan_step_rad))
+
+
+THROUGH_BEYOND_M = 0.3
+"""A measured point this far behind a wall's plane shows the frame saw through the wall there, m."""
+THROUGH_BIN_M = 0.05
+
+
+def _points_m(parse: FrameParse, rotation: np.ndarray, stride: int = 4) -> np.ndarray:
+    """(N, 3) measured points of every ``stride``-th pixel, Manhattan frame (floor beyond a door included)."""
+    depth = parse.frame.depth_m[::stride, ::stride]
+    rays_m = pixel_rays(parse.frame.intrinsics, rotation, stride)
+    points = (rays_m * depth[..., None]).reshape(-1, 3)
+    keep = depth.reshape(-1) > 0
+    return points[keep]
+
+
+def _seen_through(points_m: np.ndarray, axis: int, position_m: float, floor_z: float,
+                  heights_m: tuple[float, float]) -> list[tuple[float, float]]:
+    """Stretches of the wall ``axis = position_m`` (Manhattan frame) the frame saw through, sorted."""
+    if len(points_m) == 0 or abs(position_m) < 1e-6:
+        return []
+    across = points_m[:, axis] * np.sign(position_m)
+    distance = abs(position_m)
+    ahead = across > 1e-3
+    t = np.where(ahead, distance / np.maximum(across, 1e-3), 0.0)  # where the ray meets the wall's plane
+    crossing_z = points_m[:, 2] * t - floor_z
+    low = ahead & (crossing_z >= heights_m[0]) & (crossing_z <= heights_m[1])
+    through = low & (across > distance + THROUGH_BEYOND_M)
+    on = low & (np.abs(across - distance) <= 0.1)
+    if not through.any():
+        return []
+    along = points_m[:, 1 - axis] * t
+    lo = np.floor(along[through | on].min() / THROUGH_BIN_M)
+    bins_through = np.bincount((np.floor(along[through] / THROUGH_BIN_M) - lo).astype(int))
+    bins_on = np.bincount((np.floor(along[on] / THROUGH_BIN_M) - lo).astype(int), minlength=len(bins_through))
+    bins_on = bins_on[:len(bins_through)]
+    open_bins = (bins_through >= 2) & (bins_through > 2 * bins_on)
+    out = []
+    for start, stop in _runs(open_bins):
+        if stop - start >= 2:  # 10 cm at least
+            out.append((float((lo + start) * THROUGH_BIN_M), float((lo + stop) * THROUGH_BIN_M)))
+    return out
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) of each run of True."""
+    padded = np.concatenate([[False], mask, [False]]).astype(np.int8)
+    edges = np.flatnonzero(np.diff(padded))
+    return list(zip(edges[::2].tolist(), edges[1::2].tolist()))
 
 
 def _floor_fan(parse: FrameParse, to_camera, max_range_m: float, step_rad: float) -> np.ndarray:

@@ -119,16 +119,28 @@ class RGBDOdometry:
             method = self._fallback  # too few surface orientations to pin translation: add intensity
         transform, fitness = self._align(image, previous, guess, method)
         if degenerate and not featured and information is not None and self.config.keep_prediction:
-            # No features either (a blank wall): the motion depth cannot see is the constant-velocity prediction's.
-            transform = keep_observable(guess, transform, information, self.config.degenerate_eigenvalue)
+            # No features either (a blank wall): the motion depth cannot see is the prediction's, its translation
+            # damped so that a camera that stops (to turn, say) in front of the wall is not carried on forever.
+            damped = guess.copy()
+            damped[:3, 3] *= self.config.blind_damping  # turning goes on, walking may have stopped
+            transform = keep_observable(damped, transform, information, self.config.degenerate_eigenvalue)
         if self.config.max_accel_m_s2 > 0 and self._surprise(transform) > 1.0:
-            # A jolt no walking camera makes: try the other aligner and keep the answer nearer the prediction.
-            other = self._fallback if method != self._fallback else odometry_method(self._o3d, "point_to_plane")
-            candidate, candidate_fitness = self._align(image, previous, guess, other)
-            if self._surprise(candidate) < self._surprise(transform) and candidate_fitness >= self.config.min_fitness:
-                transform, fitness = candidate, candidate_fitness
-            if self._surprise(transform) > self.config.coast_surprise and information is not None:
-                # Neither is believable: along the directions this view constrains only weakly, take the prediction.
+            # A jolt no walking camera makes, or the prediction itself is wrong (a turn that stops or starts):
+            # align again from no motion, and with the other method; the best-supported answer wins (fitness
+            # is compared within one method only: intensity terms make the hybrid's run higher).
+            if not np.allclose(guess, np.eye(4)):
+                still, still_fitness = self._align(image, previous, np.eye(4), method)
+                if still_fitness > fitness:
+                    transform, fitness = still, still_fitness
+            if self._surprise(transform) > 1.0:
+                other = self._fallback if method != self._fallback else odometry_method(self._o3d, "point_to_plane")
+                candidate, candidate_fitness = self._align(image, previous, guess, other)
+                if self._surprise(candidate) < self._surprise(transform) and \
+                        candidate_fitness >= self.config.min_fitness:
+                    transform, fitness = candidate, candidate_fitness
+            if self.config.coast_surprise > 0 and self._surprise(transform) > self.config.coast_surprise \
+                    and information is not None:
+                # Still unbelievable: along the directions this view constrains only weakly, take the prediction.
                 transform = keep_observable(self._velocity, transform, information, self.config.weak_eigenvalue)
                 self.coasted += 1
         ok = self._plausible(transform, fitness)

@@ -19,7 +19,7 @@ n the unit 2D normal pointing into the space it was seen from.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -97,6 +97,41 @@ class WallEvidence:
     stretches: np.ndarray  # (M, 2) along the wall, m
     keyframes: frozenset
     top_m: float
+    through: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (J, 2) seen through (openings), m
+
+
+THROUGH_MERGE_M = 0.05
+"""Seen-through stretches closer than this are one opening, m."""
+
+
+def subtract_intervals(pieces: list[list[float]], holes: list[list[float]]) -> list[list[float]]:
+    """Intervals ``pieces`` minus the intervals ``holes`` (both lists of [lo, hi])."""
+    out = []
+    for a, b in pieces:
+        current = [[a, b]]
+        for h0, h1 in holes:
+            current = [part for lo, hi in current
+                       for part in ([lo, min(hi, h0)], [max(lo, h1), hi]) if part[1] - part[0] > 1e-6]
+        out.extend(current)
+    return out
+
+
+def covered(intervals: np.ndarray, times: int) -> list[list[float]]:
+    """Where at least ``times`` of the 1D intervals (N, 2) overlap, as sorted [lo, hi] pieces."""
+    intervals = np.asarray(intervals, np.float64).reshape(-1, 2)
+    if len(intervals) < times or times < 1:
+        return [] if times >= 1 else union_intervals(intervals, 0.0, 0.0)
+    events = sorted([(lo, 1) for lo in intervals[:, 0]] + [(hi, -1) for hi in intervals[:, 1]], key=lambda e: (e[0], -e[1]))
+    out, depth, start = [], 0, None
+    for x, step in events:
+        depth += step
+        if depth >= times and start is None:
+            start = x
+        elif depth < times and start is not None:
+            if x > start:
+                out.append([start, x])
+            start = None
+    return out
 
 
 def union_intervals(intervals: np.ndarray, close_gap_m: float, min_length_m: float) -> list[list[float]]:
@@ -139,7 +174,8 @@ def merge_evidence(evidence: list[WallEvidence], association: AssociationConfig,
             min(m.id for m in members), members[0].axis, members[0].sign,
             float(np.average([m.offset for m in members], weights=weights)),
             np.concatenate([m.stretches for m in members]).reshape(-1, 2),
-            frozenset().union(*(m.keyframes for m in members)), max(m.top_m for m in members)))
+            frozenset().union(*(m.keyframes for m in members)), max(m.top_m for m in members),
+            np.concatenate([m.through for m in members]).reshape(-1, 2)))
     return sorted(merged, key=lambda e: e.id)
 
 
@@ -161,11 +197,16 @@ def build_plan(evidence: list[WallEvidence], floor_fans_w: list[np.ndarray], cam
     cameras = [np.asarray(xy, np.float64) for xy, _ in cameras_w]
     lines = []  # (evidence, coordinate along its axis, pieces)
     for e in walls:
-        pieces = union_intervals(e.stretches, config.close_gap_m, config.min_segment_m)
+        pieces = union_intervals(e.stretches, config.close_gap_m, 0.0)
+        # Wherever keyframes saw through the wall low down, it is open (a door), whatever other views inferred;
+        # two at least, so that one keyframe placed badly does not carve a doorway into a wall.
+        holes = union_intervals(np.array(covered(e.through, config.min_through_keyframes)), THROUGH_MERGE_M, 0.0)
+        pieces = [piece for piece in subtract_intervals(pieces, holes) if piece[1] - piece[0] >= config.min_segment_m]
         pieces = [piece for piece in pieces
                   if _seen_through(e, e.offset * e.sign, piece, fans, cameras, config) <= config.max_seen_through]
         if pieces:
             lines.append((e, e.offset * e.sign, pieces))
+    _trim_overhangs(lines, config.overhang_m, config.corner_snap_m)
     _snap_corners(lines, config.corner_snap_m)
 
     plan_walls, doors = [], []
@@ -210,8 +251,9 @@ def _seen_through(e: "WallEvidence", coordinate: float, piece: list[float], fans
     a room does not hide the wall behind them from every keyframe. Points
     ``behind_m`` behind the piece count as seen through when a keyframe whose
     camera stands in front of the wall has them in its seen-floor fan along a
-    ray that crosses the piece. Keyframes behind the wall (the room on its
-    other side) do not count, so partitions keep both faces.
+    ray that crosses the piece, for ``min_through_keyframes`` keyframes (one
+    keyframe placed badly sees through anything). Keyframes behind the wall
+    (the room on its other side) do not count, so partitions keep both faces.
     """
     a, s = e.axis, e.sign
     lo, hi = piece
@@ -222,16 +264,48 @@ def _seen_through(e: "WallEvidence", coordinate: float, piece: list[float], fans
     points = np.empty((len(along), 2))
     points[:, a] = coordinate - s * config.behind_m
     points[:, 1 - a] = along
-    seen = np.zeros(len(along), bool)
+    seen = np.zeros(len(along), int)  # keyframes that saw each point through the piece
+    needed = max(config.min_through_keyframes, 1)
     for fan, camera in zip(fans, cameras):
         if len(fan) < 3 or s * (camera[a] - coordinate) < config.behind_m:
             continue
         fraction = (coordinate - camera[a]) / (points[:, a] - camera[a])  # where the ray meets the wall line
         crossing = camera[1 - a] + fraction * (points[:, 1 - a] - camera[1 - a])
-        through = (crossing >= lo) & (crossing <= hi) & ~seen
+        through = (crossing >= lo) & (crossing <= hi) & (seen < needed)
         if through.any():
-            seen[through] |= _inside(points[through], fan)
-    return float(seen.mean())
+            seen[through] += _inside(points[through], fan)
+    return float((seen >= needed).mean())
+
+
+def _trim_overhangs(lines: list, overhang_m: float, reach_m: float, thickness_m: float = 0.3) -> None:
+    """Cut wall ends that run on behind a perpendicular wall at an outside corner (in place).
+
+    A wall's layout stretches may continue up to ``max_inferred_m`` past what
+    was measured, and at an outside corner that runs into space behind the
+    perpendicular wall, which no camera saw. A piece end that passes behind a
+    perpendicular wall (against that wall's normal) by at most ``overhang_m``
+    is cut back to it, unless the wall has a back face within ``thickness_m``
+    (a partition between two rooms, which walls continue past).
+    """
+    for e, coordinate, pieces in lines:
+        cuts = []  # perpendicular walls that would cut this line: (coordinate, sign)
+        for other, other_coordinate, other_pieces in lines:
+            if other.axis == e.axis or not any(lo - reach_m <= coordinate <= hi + reach_m for lo, hi in other_pieces):
+                continue
+            if any(b.axis == other.axis and b.sign == -other.sign
+                   and 0 < (other_coordinate - b_coordinate) * other.sign <= thickness_m
+                   and any(lo - reach_m <= coordinate <= hi + reach_m for lo, hi in b_pieces)
+                   for b, b_coordinate, b_pieces in lines):
+                continue
+            cuts.append((other_coordinate, other.sign))
+        for piece in pieces:
+            original = list(piece)
+            for end in (0, 1):
+                # Behind a wall facing +sign is where (x - c) * sign < 0; the cut nearest the end wins (once).
+                eligible = [c for c, sign in cuts
+                            if -overhang_m <= (original[end] - c) * sign < 0 < (original[1 - end] - c) * sign]
+                if eligible:
+                    piece[end] = min(eligible, key=lambda c: abs(original[end] - c))
 
 
 def _snap_corners(lines: list, snap_m: float) -> None:
@@ -273,7 +347,9 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
         cv2.fillPoly(free, [to_px(polygon)], 1)
     barrier = np.zeros_like(free)
     for pts in segment_points:
-        a, b = to_px(pts)
+        # Each wall reaches a little past its ends, so that a corner missed by a few centimetres still seals.
+        direction = (pts[1] - pts[0]) / max(float(np.linalg.norm(pts[1] - pts[0])), 1e-9)
+        a, b = to_px(pts[0] - config.seal_m * direction), to_px(pts[1] + config.seal_m * direction)
         cv2.line(barrier, tuple(int(v) for v in a), tuple(int(v) for v in b), 1, 2)
     for wall in walls:  # a doorway (any gap up to a door's width) separates rooms like its wall does
         ends = sorted(wall.segments, key=lambda seg: (seg[0], seg[1]))

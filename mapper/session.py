@@ -113,14 +113,18 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
             observations[k] = observation
             walls, guess = _associate_walls(observation, k, guess, graph, landmarks, mapper.association, doubtful)
         floor = None if observation is None else (observation.floor_normal_c, -observation.camera_height_m)
+        if observation is not None:
+            heights.append(observation.camera_height_m)
         graph.add_keyframe(k, guess, previous, between, link_ok,
-                           mapper.graph.gt_link_factor if poses == "gt" else 1.0, floor, walls)
+                           mapper.graph.gt_link_factor if poses == "gt" else 1.0, floor, walls,
+                           float(np.median(heights)) if heights else None)
         timings["graph"].append(1000.0 * (time.perf_counter() - t1))
         keyframes.append(k)
         graph_odom[k] = key_odom
         return True
 
     graph_odom: dict[int, np.ndarray] = {}
+    heights: list[float] = []  # camera heights above the floor measured so far
     with KeyframeParser(config, mapper.parse_workers, mapper.parse_queue) as parser:
         for frame in source.frames(every=every, limit=limit):
             started = time.perf_counter()
@@ -258,7 +262,9 @@ def _plan(landmarks: list[Landmark], observations: dict[int, KeyframeObservation
         offset = offsets[lm.id] if offsets is not None else \
             float(np.median([world_offset(obs, poses[k], lm.normal_w) for k, obs in seen]))
         top = float(np.percentile([obs.z_range_m[1] for _, obs in seen], 90))
-        evidence.append(WallEvidence(lm.id, lm.axis, lm.sign, offset, stretches, frozenset(k for k, _ in seen), top))
+        through = np.concatenate([world_extent(obs, poses[k], lm.axis, obs.through_c) for k, obs in seen]).reshape(-1, 2)
+        evidence.append(WallEvidence(lm.id, lm.axis, lm.sign, offset, stretches, frozenset(k for k, _ in seen), top,
+                                     through))
     fans, cameras = [], []
     for k, obs in observations.items():
         if k not in poses:

@@ -283,3 +283,56 @@ def test_facing_a_blank_wall_keeps_the_predicted_slide_and_spin():
     step = np.linalg.inv(guess) @ kept
     assert np.allclose(step[:2, 3], 0.0, atol=1e-3) and abs(step[2, 3] - 0.02) < 1e-3  # the step toward it stays
     assert np.allclose(step[:3, :3], np.eye(3), atol=1e-3)
+
+
+def test_a_doorway_seen_through_is_cut_out_of_the_wall():
+    from mapper.observe import _seen_through
+    from mapper.plan import subtract_intervals
+
+    floor_z = -1.4  # camera 1.4 m above the floor, wall x = 2 ahead, a doorway from y = 0.5 to 1.4
+    y, z = np.meshgrid(np.arange(-1.0, 3.0, 0.01), np.arange(floor_z + 0.1, floor_z + 0.65, 0.05))
+    on_wall = np.stack([np.full(y.size, 2.0), y.ravel(), z.ravel()], axis=1)
+    in_door = (on_wall[:, 1] > 0.5) & (on_wall[:, 1] < 1.4)
+    points = np.where(in_door[:, None], on_wall * 2.0, on_wall)  # through the door the rays reach x = 4
+    through = _seen_through(points, 0, 2.0, floor_z, (0.05, 0.7))
+    assert len(through) == 1 and abs(through[0][0] - 0.5) <= 0.05 and abs(through[0][1] - 1.4) <= 0.05
+    assert _seen_through(on_wall, 0, 2.0, floor_z, (0.05, 0.7)) == []  # a closed wall
+    pieces = subtract_intervals([[-1.0, 3.0]], [list(t) for t in through])
+    assert len(pieces) == 2 and 0.85 <= pieces[1][0] - pieces[0][1] <= 1.0  # the layout's wall keeps a door
+
+
+def test_a_wall_running_on_past_an_outside_corner_is_cut_back_but_not_past_a_partition():
+    def evidence(j, axis, sign, coordinate, stretches):
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5)
+
+    room = [evidence(0, 0, 1.0, 0.0, [[0.0, 4.0]]), evidence(1, 0, -1.0, 6.0, [[0.0, 4.0]]),
+            evidence(2, 1, 1.0, 0.0, [[-0.8, 6.9]]),  # runs on 0.8 m past x = 0 and 0.9 m past x = 6
+            evidence(3, 1, -1.0, 4.0, [[0.0, 6.0]])]
+    fan = np.array([[0.0, 0.0], [6.0, 0.0], [6.0, 4.0], [0.0, 4.0]])
+    trim = PlanConfig(overhang_m=1.0)
+    plan = build_plan(room, [fan], [(np.array([3.0, 2.0]), 2.6)], AssociationConfig(), trim)
+    south = next(w for w in plan.walls if w.normal == (0.0, 1.0))
+    assert [round(v, 6) for v in south.segments[0]] == [0.0, 0.0, 6.0, 0.0]
+    untrimmed = build_plan(room, [fan], [(np.array([3.0, 2.0]), 2.6)], AssociationConfig(), PlanConfig())
+    assert max(max(s[0], s[2]) for w in untrimmed.walls if w.normal == (0.0, 1.0) for s in w.segments) > 6.5
+    # A partition at x = 3 with both faces: the long wall goes on into the next room.
+    partition = [evidence(4, 0, -1.0, 2.925, [[0.0, 4.0]]), evidence(5, 0, 1.0, 3.075, [[0.0, 4.0]])]
+    long_wall = [evidence(2, 1, 1.0, 0.0, [[0.0, 3.8]])]  # measured 0.8 m past the partition
+    kept = build_plan(partition + long_wall, [fan], [(np.array([1.5, 2.0]), 2.6)], AssociationConfig(), trim)
+    south = next(w for w in kept.walls if w.normal == (0.0, 1.0))
+    assert abs(max(max(s[0], s[2]) for s in south.segments) - 3.8) < 1e-6
+
+
+def test_a_keyframe_without_floor_is_held_near_the_usual_camera_height():
+    graph = WallGraph(GraphConfig())
+    first = pose(0.0, 1.0, 1.0, z=1.4)
+    up_c = np.linalg.inv(first)[:3, :3] @ np.array([0.0, 0.0, 1.0])
+    graph.add_keyframe(0, first, floor_c=(up_c, -1.4), eye_height_m=1.4)
+    sunk = pose(90.0, 1.5, 1.0, z=0.8)  # odometry lost 0.6 m of height facing a blank wall
+    between = np.linalg.inv(first) @ sunk
+    graph.add_keyframe(1, sunk, 0, between, False, eye_height_m=1.4)  # the link is loose: tracking failed
+    assert abs(graph.pose(1)[2, 3] - 1.4) < 0.1
+    off = WallGraph(GraphConfig(eye_height_m=0.0))
+    off.add_keyframe(0, first, floor_c=(up_c, -1.4), eye_height_m=1.4)
+    off.add_keyframe(1, sunk, 0, between, False, eye_height_m=1.4)
+    assert abs(off.pose(1)[2, 3] - 0.8) < 0.05

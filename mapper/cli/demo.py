@@ -16,8 +16,8 @@ import time
 from pathlib import Path
 
 DEFAULT_BUILDING = Path(__file__).resolve().parents[2] / "datasets" / "synthetic" / "office_corridor.toml"
-DEMO_FPS = 6.0
-"""The demo's camera rate: the same walk as at 30 Hz with a fifth of the frames, so it runs in a minute or two."""
+DEMO_FPS = 15.0
+"""The demo's camera rate: the same walk as at 30 Hz with half the frames (odometry tracks it; 6 Hz it does not)."""
 
 
 def add_arguments(parser) -> None:
@@ -26,7 +26,7 @@ def add_arguments(parser) -> None:
                         help="building to simulate (default: the embedded office_corridor)")
     parser.add_argument("--frames", type=int, metavar="N", help="frames to simulate (default: one full tour)")
     parser.add_argument("--workers", type=int, default=2, metavar="N", help="render in N processes (default 2)")
-    parser.add_argument("--parse-every", type=int, default=12, metavar="N", help="parse every N-th frame (default 12)")
+    parser.add_argument("--parse-every", type=int, default=30, metavar="N", help="parse every N-th frame (default 30)")
     parser.add_argument("--config", metavar="FILE", help="TOML overrides (configs/*.toml)")
 
 

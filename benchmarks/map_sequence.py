@@ -96,10 +96,10 @@ def main() -> None:
     seconds = time.perf_counter() - started
     updates = result.timings_ms["graph_update"]
 
-    def around(n: int):
-        if len(updates) < n:
+    def around(n: int, values=updates):
+        if len(values) < n:
             return None
-        window = updates[max(0, n - 10):n + 10]
+        window = values[max(0, n - 10):n + 10]
         return round(float(np.median(window)), 2)
 
     record = {
@@ -108,6 +108,7 @@ def main() -> None:
         "frames_per_s": round(len(result.frame_indices) / seconds, 2),
         "median_ms": {k: round(float(np.median(v)), 2) for k, v in result.timings_ms.items() if v},
         "isam2_update_ms_at_keyframes": {str(n): around(n) for n in (100, 500, 1000)},
+        "estimate_ms_at_keyframes": {str(n): around(n, result.timings_ms["graph_estimate"]) for n in (100, 500, 1000)},
         "parse_workers": args.workers,
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
         "peak_rss_worker_mb": round(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0, 1),
@@ -119,8 +120,9 @@ def main() -> None:
           f"{record['frames_per_s']:.1f} frames/s end to end ({args.workers} parse worker(s))")
     for name, value in record["median_ms"].items():
         print(f"  {name:14} {value:8.1f} ms median")
-    print(f"  iSAM2 update at 100 / 500 / 1000 keyframes: "
-          + " / ".join(str(v) for v in record["isam2_update_ms_at_keyframes"].values()) + " ms")
+    print("  iSAM2 update at 100 / 500 / 1000 keyframes: "
+          + " / ".join(str(v) for v in record["isam2_update_ms_at_keyframes"].values()) + " ms; reading the "
+          "estimate out after it " + " / ".join(str(v) for v in record["estimate_ms_at_keyframes"].values()) + " ms")
     print(f"  peak memory {record['peak_rss_mb']:.0f} MB (mapping), {record['peak_rss_worker_mb']:.0f} MB (largest child)")
     if args.json:
         Path(args.json).write_text(json.dumps(record, indent=2) + "\n")

@@ -53,7 +53,8 @@ class WallGraph:
         self._keyframes: list[int] = []
         self._walls: set[int] = set()
         self._floor = False
-        self.update_ms: list[float] = []
+        self.update_ms: list[float] = []  # iSAM2 update per keyframe
+        self.estimate_ms: list[float] = []  # reading every variable's estimate out after it
 
     # -- keys ---------------------------------------------------------------------------------
     @staticmethod
@@ -163,8 +164,10 @@ class WallGraph:
             graph.add(gtsam.OrientedPlane3Factor(measured, noise, self._x(k), self._w(j)))
         started = time.perf_counter()
         self._isam.update(graph, values)
-        self._estimate = self._isam.calculateEstimate()
-        self.update_ms.append(1000.0 * (time.perf_counter() - started))
+        updated = time.perf_counter()
+        self._estimate = self._isam.calculateEstimate()  # every variable: back-substitution over the whole tree
+        self.update_ms.append(1000.0 * (updated - started))
+        self.estimate_ms.append(1000.0 * (time.perf_counter() - updated))
         self._keyframes.append(k)
         self._walls.update(j for j, *_ in walls)
 

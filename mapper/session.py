@@ -187,8 +187,26 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     plan = _plan(landmarks, observations, optimized, {lm.id: _landmark_offset(graph, lm) for lm in landmarks}, config)
     plan_odometry = _plan(landmarks, observations, odometry_keyposes, None, config)
     timings["graph_update"] = list(graph.update_ms)
+    timings["graph_estimate"] = list(graph.estimate_ms)
     return MapResult(plan, plan_odometry, frame_indices, np.array(stamps), np.array(world_poses),
                      np.array(odometry_world), keyframes, len(landmarks), lost, failures, timings)
+
+
+class _PosesOf(dict):
+    """The graph's keyframe poses, read one by one when asked for (not all of them every keyframe)."""
+
+    def __init__(self, graph: WallGraph) -> None:
+        super().__init__()
+        self._graph, self._keys = graph, set(graph.keyframes)
+
+    def __contains__(self, k) -> bool:
+        return dict.__contains__(self, k) or k in self._keys
+
+    def __missing__(self, k):
+        if k not in self._keys:
+            raise KeyError(k)
+        self[k] = pose = self._graph.pose(k)
+        return pose
 
 
 def _associate_walls(observation: KeyframeObservation, k: int, guess: np.ndarray, graph: WallGraph,
@@ -199,7 +217,7 @@ def _associate_walls(observation: KeyframeObservation, k: int, guess: np.ndarray
     onto known walls when odometry may have slipped (``doubtful``) past the
     gates (loop closure).
     """
-    current = graph.poses()
+    current = _PosesOf(graph)
     offsets = {lm.id: _landmark_offset(graph, lm) for lm in landmarks}
     extents: dict[int, np.ndarray] = {}
 

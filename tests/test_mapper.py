@@ -167,7 +167,7 @@ def test_plan_snaps_corners_finds_the_door_and_the_room():
                           {"id": 3, "segment": [0, 4, 6, 4], "normal": [0, -1]}],
                 "rooms": [{"id": 0, "name": "room", "polygon": [[0, 0], [6, 0], [6, 4], [0, 4]]}]}
     seen = {"faces": [{"id": 0, "observed": [[0, 4]]}, {"id": 1, "observed": [[0, 4]]},
-                      {"id": 2, "observed": [[0, 2.0], [2.9, 6]]}, {"id": 3, "observed": [[0, 6]]}]}
+                      {"id": 2, "observed": [[0, 6]]}, {"id": 3, "observed": [[0, 6]]}]}  # a door is no wall to find
     scores = wall_scores(plan.to_dict(), building, seen)
     assert scores["wall_precision"] > 0.99 and scores["wall_recall"] > 0.99
     rooms = room_scores(plan.to_dict(), building, np.array([[3.0, 2.0]]))

@@ -112,7 +112,11 @@ def wall_scores(plan: dict, building: dict, seen: dict) -> dict:
         x0, y0, x1, y1 = face["segment"]
         along_x = abs(y1 - y0) < 1e-9
         agree = pred_normals @ np.asarray(face["normal"]) > NORMAL_COS
-        for s0, s1 in observed[face["id"]]:
+        # Doorways (openings from the floor) are not wall: the observed stretches are cut at them, as above.
+        solid = [(p[0], p[2]) if along_x else (p[1], p[3]) for p in _face_pieces(face)]
+        stretches = [(max(s0, a), min(s1, b)) for s0, s1 in observed[face["id"]] for a, b in solid
+                     if min(s1, b) > max(s0, a)]
+        for s0, s1 in stretches:
             segment = [s0, y0, s1, y0] if along_x else [x0, s0, x0, s1]
             points = _samples(segment)
             distance = _distance_to_segments(points, pred_segments[agree])

@@ -57,6 +57,8 @@ class MapResult:
     lost_frames: int
     parse_failures: list[tuple[int, str]] = field(default_factory=list)
     timings_ms: dict = field(default_factory=dict)
+    corrections: dict = field(default_factory=dict)
+    """Keyframes the walls turned back after an odometry slip ('turned') and moved onto known walls ('moved')."""
 
 
 def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", every: int = 1,
@@ -108,10 +110,13 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
             snapped = manhattan_snap(guess, observation.floor_normal_c, observation.walls)
             if motion_since(np.linalg.inv(guess) @ snapped)[1] > mapper.association.slip_deg:
                 link_ok = False  # odometry slipped: the walls place this keyframe, the link barely holds it
+                corrections["turned"] += 1
             guess = snapped
         if observation is not None:
             observations[k] = observation
+            before = guess
             walls, guess = _associate_walls(observation, k, guess, graph, landmarks, mapper.association, doubtful)
+            corrections["moved"] += guess is not before
         floor = None if observation is None else (observation.floor_normal_c, -observation.camera_height_m)
         if observation is not None:
             heights.append(observation.camera_height_m)
@@ -125,6 +130,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
 
     graph_odom: dict[int, np.ndarray] = {}
     heights: list[float] = []  # camera heights above the floor measured so far
+    corrections = {"turned": 0, "moved": 0}
     with KeyframeParser(config, mapper.parse_workers, mapper.parse_queue) as parser:
         for frame in source.frames(every=every, limit=limit):
             started = time.perf_counter()
@@ -189,7 +195,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     timings["graph_update"] = list(graph.update_ms)
     timings["graph_estimate"] = list(graph.estimate_ms)
     return MapResult(plan, plan_odometry, frame_indices, np.array(stamps), np.array(world_poses),
-                     np.array(odometry_world), keyframes, len(landmarks), lost, failures, timings)
+                     np.array(odometry_world), keyframes, len(landmarks), lost, failures, timings, corrections)
 
 
 class _PosesOf(dict):

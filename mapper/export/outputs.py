@@ -40,6 +40,7 @@ def map_summary(result, source, poses: str, seconds: float) -> dict:
             "frames": len(result.frame_indices), "keyframes": len(result.keyframes),
             "landmarks": result.landmarks, "walls": len(result.plan.walls), "rooms": len(result.plan.rooms),
             "doors": len(result.plan.doors), "lost_frames": result.lost_frames,
+            "slip_corrections": dict(result.corrections),
             "parse_failures": [{"index": i, "reason": r} for i, r in result.parse_failures],
             "skipped": [{"index": s.index, "reason": s.reason} for s in source.skipped],
             "seconds": round(seconds, 2), "frames_per_s": round(len(result.frame_indices) / max(seconds, 1e-9), 2),

@@ -34,12 +34,15 @@ class Landmark:
     sign : float
         +1 or -1: normal = sign * e_axis, pointing into the space it was seen from.
     observations : list of (keyframe, WallObservation)
+    merged_into : int or None
     """
 
     id: int
     axis: int
     sign: float
     observations: list[tuple[int, WallObservation]] = field(default_factory=list)
+    merged_into: int | None = None
+    """Set when the landmark converged onto an older one and was merged into it (its observations moved there)."""
 
     @property
     def normal_w(self) -> np.ndarray:

@@ -171,6 +171,22 @@ class WallGraph:
         self._keyframes.append(k)
         self._walls.update(j for j, *_ in walls)
 
+    def tie(self, k: int, j: int, normal_c: np.ndarray, d: float) -> None:
+        """Add keyframe ``k``'s measurement of a wall (n . x = d, camera frame) to landmark ``j`` as well.
+
+        Used when two landmarks converged onto one plane: the younger one's
+        latest measurement, given to the older, binds the two through that
+        keyframe's pose (GTSAM has no plane-to-plane factor).
+        """
+        gtsam = _gtsam()
+        graph = gtsam.NonlinearFactorGraph()
+        measured = np.r_[np.asarray(normal_c, np.float64), -float(d)]
+        pose = self._estimate.atPose3(self._x(k))
+        noise = self._huber(self._wall_sigmas(abs(d)), measured, pose, self._w(j))
+        graph.add(gtsam.OrientedPlane3Factor(measured, noise, self._x(k), self._w(j)))
+        self._isam.update(graph, gtsam.Values())
+        self._estimate = self._isam.calculateEstimate()
+
     # -- reading -------------------------------------------------------------------------------
     def pose(self, k: int) -> np.ndarray:
         """(4, 4) optimized world_from_camera of keyframe ``k``."""

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mapper.association import Landmark, associate, manhattan_snap, relocalize, world_extent, world_offset
+from mapper.association import Landmark, associate, gap, manhattan_snap, relocalize, world_extent, world_offset
 from mapper.config import Config
 from mapper.graph import WallGraph
 from mapper.keyframe_parsing import KeyframeParser
@@ -58,7 +58,8 @@ class MapResult:
     parse_failures: list[tuple[int, str]] = field(default_factory=list)
     timings_ms: dict = field(default_factory=dict)
     corrections: dict = field(default_factory=dict)
-    """Keyframes the walls turned back after an odometry slip ('turned') and moved onto known walls ('moved')."""
+    """Keyframes the walls turned back after an odometry slip ('turned') and moved onto known walls ('moved');
+    landmarks merged into an older one they converged onto ('merged')."""
 
 
 def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", every: int = 1,
@@ -123,14 +124,16 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         graph.add_keyframe(k, guess, previous, between, link_ok,
                            mapper.graph.gt_link_factor if poses == "gt" else 1.0, floor, walls,
                            float(np.median(heights)) if heights else None)
-        timings["graph"].append(1000.0 * (time.perf_counter() - t1))
         keyframes.append(k)
         graph_odom[k] = key_odom
+        if walls:
+            corrections["merged"] += _merge_converged(graph, landmarks, {j for j, *_ in walls}, mapper)
+        timings["graph"].append(1000.0 * (time.perf_counter() - t1))
         return True
 
     graph_odom: dict[int, np.ndarray] = {}
     heights: list[float] = []  # camera heights above the floor measured so far
-    corrections = {"turned": 0, "moved": 0}
+    corrections = {"turned": 0, "moved": 0, "merged": 0}
     with KeyframeParser(config, mapper.parse_workers, mapper.parse_queue) as parser:
         for frame in source.frames(every=every, limit=limit):
             started = time.perf_counter()
@@ -215,6 +218,40 @@ class _PosesOf(dict):
         return pose
 
 
+def _merge_converged(graph: WallGraph, landmarks: list[Landmark], touched: set[int], mapper) -> int:
+    """Merge each landmark just observed into an older one it converged onto; how many were merged.
+
+    Same normal, offsets within ``association.merge_offset_m``, extents
+    touching: one wall that odometry drift had made two. The younger one's
+    observations move to the older (extents, plan), future observations find
+    only the older, and its latest measurement is given to the older as well,
+    which binds the two planes in the graph.
+    """
+    poses = _PosesOf(graph)
+    merged = 0
+    for j in sorted(touched):
+        young = landmarks[j]
+        if young.merged_into is not None:
+            continue
+        offset = _landmark_offset(graph, young)
+        extent = young.extent(poses)
+        for old in landmarks[:j]:
+            if old.merged_into is not None or old.axis != young.axis or old.sign != young.sign:
+                continue
+            if abs(_landmark_offset(graph, old) - offset) > mapper.association.merge_offset_m:
+                continue
+            if gap(extent, old.extent(poses)) > mapper.plan.close_gap_m:
+                continue
+            k, wall = young.observations[-1]
+            graph.tie(k, old.id, wall.normal_c, wall.offset_m)
+            old.observations.extend(young.observations)
+            young.observations = []
+            young.merged_into = old.id
+            merged += 1
+            break
+    return merged
+
+
 def _associate_walls(observation: KeyframeObservation, k: int, guess: np.ndarray, graph: WallGraph,
                      landmarks: list[Landmark], config, doubtful: bool = True) -> tuple[list, np.ndarray]:
     """Match keyframe ``k``'s walls to landmarks (new ones when nothing matches).
@@ -224,7 +261,7 @@ def _associate_walls(observation: KeyframeObservation, k: int, guess: np.ndarray
     gates (loop closure).
     """
     current = _PosesOf(graph)
-    offsets = {lm.id: _landmark_offset(graph, lm) for lm in landmarks}
+    offsets = {lm.id: _landmark_offset(graph, lm) for lm in landmarks if lm.merged_into is None}
     extents: dict[int, np.ndarray] = {}
 
     def extent_of(j: int) -> np.ndarray:  # computed when a candidate needs it, once per keyframe

@@ -336,3 +336,26 @@ def test_a_keyframe_without_floor_is_held_near_the_usual_camera_height():
     off.add_keyframe(0, first, floor_c=(up_c, -1.4), eye_height_m=1.4)
     off.add_keyframe(1, sunk, 0, between, False, eye_height_m=1.4)
     assert abs(off.pose(1)[2, 3] - 0.8) < 0.05
+
+
+def test_two_landmarks_that_converge_onto_one_wall_are_merged():
+    from mapper.config import MapperConfig
+    from mapper.session import _merge_converged
+
+    graph = WallGraph(GraphConfig())
+    landmarks = [Landmark(0, 1, -1.0), Landmark(1, 1, -1.0)]  # the wall y = 4 seen from below, twice
+    for k, (x, j) in enumerate([(3.0, 0), (3.6, 1)]):
+        world_from_camera = pose(90.0, x, 2.0, pitch_deg=0.0)  # looking along +y
+        camera_from_world = np.linalg.inv(world_from_camera)
+        normal_c = camera_from_world[:3, :3] @ np.array([0.0, -1.0, 0.0])
+        obs = WallObservation(normal_c, -2.0, (np.array([[[x - 1, 4.0, 0], [x + 1, 4.0, 0]]]) @ camera_from_world[:3, :3].T
+                                               + camera_from_world[:3, 3]), (0.0, 2.5), 1000)
+        up_c = camera_from_world[:3, :3] @ np.array([0.0, 0.0, 1.0])
+        graph.add_keyframe(k, world_from_camera, k - 1 if k else None,
+                           None if not k else np.linalg.inv(pose(90.0, 3.0, 2.0, pitch_deg=0.0)) @ world_from_camera,
+                           True, floor_c=(up_c, -1.4), walls=[(j, np.array([0.0, -1.0, 0.0]), normal_c, -2.0)])
+        landmarks[j].observations.append((k, obs))
+    assert _merge_converged(graph, landmarks, {1}, MapperConfig()) == 1
+    assert landmarks[1].merged_into == 0 and len(landmarks[0].observations) == 2 and not landmarks[1].observations
+    normal, offset = graph.wall(0)
+    assert abs(offset * normal[1] - 4.0) < 0.02  # the merged wall stays where both saw it

@@ -125,24 +125,7 @@ class RGBDOdometry:
             damped[:3, 3] *= self.config.blind_damping  # turning goes on, walking may have stopped
             transform = keep_observable(damped, transform, information, self.config.degenerate_eigenvalue)
         if self.config.max_accel_m_s2 > 0 and self._surprise(transform) > 1.0:
-            # A jolt no walking camera makes, or the prediction itself is wrong (a turn that stops or starts):
-            # align again from no motion, and with the other method; the best-supported answer wins (fitness
-            # is compared within one method only: intensity terms make the hybrid's run higher).
-            if not np.allclose(guess, np.eye(4)):
-                still, still_fitness = self._align(image, previous, np.eye(4), method)
-                if still_fitness > fitness:
-                    transform, fitness = still, still_fitness
-            if self._surprise(transform) > 1.0:
-                other = self._fallback if method != self._fallback else odometry_method(self._o3d, "point_to_plane")
-                candidate, candidate_fitness = self._align(image, previous, guess, other)
-                if self._surprise(candidate) < self._surprise(transform) and \
-                        candidate_fitness >= self.config.min_fitness:
-                    transform, fitness = candidate, candidate_fitness
-            if self.config.coast_surprise > 0 and self._surprise(transform) > self.config.coast_surprise \
-                    and information is not None:
-                # Still unbelievable: along the directions this view constrains only weakly, take the prediction.
-                transform = keep_observable(self._velocity, transform, information, self.config.weak_eigenvalue)
-                self.coasted += 1
+            transform, fitness = self._second_opinion(image, previous, guess, method, transform, fitness, information)
         ok = self._plausible(transform, fitness)
         if not ok and self._method != self._fallback:
             # Depth alone slides along a lone plane (a wall filling the view): intensity pins it.
@@ -153,6 +136,32 @@ class RGBDOdometry:
         doubtful = bool(degenerate or not ok or (self.config.max_accel_m_s2 > 0 and self._surprise(transform) > 1.0))
         self._velocity = transform
         return OdometryStep(transform, fitness, ok, doubtful)
+
+    def _second_opinion(self, image, previous, guess: np.ndarray, method, transform: np.ndarray, fitness: float,
+                        information: np.ndarray | None) -> tuple[np.ndarray, float]:
+        """A step that departs from the constant-velocity prediction, aligned again; (transform, fitness).
+
+        Either a jolt no walking camera makes, or the prediction itself is
+        wrong (a turn that stops or starts): align again from no motion, and
+        with the other method; the best-supported answer wins (fitness is
+        compared within one method only: intensity terms make the hybrid's
+        run higher). Still unbelievable, the directions the view constrains
+        only weakly take the prediction.
+        """
+        if not np.allclose(guess, np.eye(4)):
+            still, still_fitness = self._align(image, previous, np.eye(4), method)
+            if still_fitness > fitness:
+                transform, fitness = still, still_fitness
+        if self._surprise(transform) > 1.0:
+            other = self._fallback if method != self._fallback else odometry_method(self._o3d, "point_to_plane")
+            candidate, candidate_fitness = self._align(image, previous, guess, other)
+            if self._surprise(candidate) < self._surprise(transform) and candidate_fitness >= self.config.min_fitness:
+                transform, fitness = candidate, candidate_fitness
+        if self.config.coast_surprise > 0 and self._surprise(transform) > self.config.coast_surprise \
+                and information is not None:
+            transform = keep_observable(self._velocity, transform, information, self.config.weak_eigenvalue)
+            self.coasted += 1
+        return transform, fitness
 
     def _feature_guess(self, frame: RGBDFrame) -> np.ndarray | None:
         """previous_from_current from ORB matches: previous 3D points against current pixels (PnP + RANSAC).

@@ -159,9 +159,7 @@ class WallGraph:
                 values.insert(self._w(j), gtsam.OrientedPlane3(gtsam.Unit3(np.asarray(axis_w, np.float64)), -offset))
                 graph.add(gtsam.OrientedPlane3DirectionPrior(self._w(j), np.r_[axis_w, 0.0],
                                                              gtsam.noiseModel.Isotropic.Sigma(2, c.manhattan_rad)))
-            measured = np.r_[normal, -d]
-            noise = self._huber(self._wall_sigmas(abs(d)), measured, pose, self._w(j))
-            graph.add(gtsam.OrientedPlane3Factor(measured, noise, self._x(k), self._w(j)))
+            graph.add(self._wall_factor(k, j, normal, d, pose))
         started = time.perf_counter()
         self._isam.update(graph, values)
         updated = time.perf_counter()
@@ -180,12 +178,15 @@ class WallGraph:
         """
         gtsam = _gtsam()
         graph = gtsam.NonlinearFactorGraph()
-        measured = np.r_[np.asarray(normal_c, np.float64), -float(d)]
-        pose = self._estimate.atPose3(self._x(k))
-        noise = self._huber(self._wall_sigmas(abs(d)), measured, pose, self._w(j))
-        graph.add(gtsam.OrientedPlane3Factor(measured, noise, self._x(k), self._w(j)))
+        graph.add(self._wall_factor(k, j, normal_c, d, self._estimate.atPose3(self._x(k))))
         self._isam.update(graph, gtsam.Values())
         self._estimate = self._isam.calculateEstimate()
+
+    def _wall_factor(self, k: int, j: int, normal_c: np.ndarray, d: float, pose):
+        """OrientedPlane3Factor of keyframe ``k`` seeing wall ``j`` as n . x = d (camera frame), Huber-weighted."""
+        measured = np.r_[np.asarray(normal_c, np.float64), -float(d)]
+        noise = self._huber(self._wall_sigmas(abs(d)), measured, pose, self._w(j))
+        return _gtsam().OrientedPlane3Factor(measured, noise, self._x(k), self._w(j))
 
     # -- reading -------------------------------------------------------------------------------
     def pose(self, k: int) -> np.ndarray:

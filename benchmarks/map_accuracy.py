@@ -1,7 +1,8 @@
 """Mapping accuracy on several synthetic buildings: the graph against odometry alone, and against ground-truth poses.
 
     python benchmarks/map_accuracy.py [--buildings office_corridor synthetic:2 synthetic:11] [--fps 15]
-                                      [--cache DIR] [--frames N] [--json PATH]
+                                      [--cache DIR] [--frames N] [--poses odometry gt]
+                                      [--json PATH]
 
 For each building (a corridor and at least three rooms each) it simulates
 the whole walking tour at ``--fps`` with the sensor model (rendered once into
@@ -73,13 +74,15 @@ def main() -> None:
     parser.add_argument("--cache", type=Path, default=Path(tempfile.gettempdir()) / "floorplan_map_accuracy",
                         help="where rendered tours are kept between runs")
     parser.add_argument("--config", help="TOML overrides for floorplan map")
+    parser.add_argument("--poses", nargs="+", choices=("odometry", "gt"), default=["odometry", "gt"],
+                        help="which pose sources to map with (default both; gt isolates mapping error)")
     parser.add_argument("--json", metavar="PATH")
     args = parser.parse_args()
 
     rows = []
     for building in args.buildings:
         folder = render(building, args.fps, args.frames, args.cache)
-        for poses in ("odometry", "gt"):
+        for poses in args.poses:
             out = args.cache / "maps" / f"{folder.name}_{poses}"
             started = time.perf_counter()
             extra = ["--config", args.config] if args.config else []
@@ -104,7 +107,7 @@ def main() -> None:
 
     print("\nmedian over buildings        ATE cm  wall F1  room IoU  room F1")
     summary = {}
-    for poses in ("odometry", "gt"):
+    for poses in args.poses:
         for variant in ("graph", "odometry_only"):
             chosen = [r for r in rows if r["poses"] == poses and r["variant"] == variant]
             med = {k: float(np.median([r[k] for r in chosen])) for k in KEYS}

@@ -133,6 +133,9 @@ class OdometryConfig:
     or blank panel filling the view), motion along weakly seen directions is the prediction's."""
     weak_eigenvalue: float = 0.1
     """... weakly seen: eigenvalue of the alignment information below this (see degenerate_eigenvalue)."""
+    max_coast_s: float = 0.2
+    """... for at most this long in a row; and never onto a prediction that was itself a surprising step
+    (a sudden turn: the aligner, not the stale prediction, is then right), s."""
 
 
 @dataclass(frozen=True)

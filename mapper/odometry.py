@@ -83,6 +83,10 @@ class RGBDOdometry:
         self._loss = odometry.OdometryLossParams(self.config.depth_outlier_m, 0.05, 0.1)
         self._previous = None
         self._velocity = np.eye(4)
+        self._trusted = False
+        """Whether the constant-velocity prediction may be coasted onto (see OdometryConfig.max_coast_s)."""
+        self._coasting = 0
+        """Frames coasted in a row."""
         self._time: float | None = None
         self._features = None
         self._orb = cv2.ORB_create(nfeatures=1000)
@@ -124,6 +128,7 @@ class RGBDOdometry:
             damped = guess.copy()
             damped[:3, 3] *= self.config.blind_damping  # turning goes on, walking may have stopped
             transform = keep_observable(damped, transform, information, self.config.degenerate_eigenvalue)
+        coasted = self.coasted
         if self.config.max_accel_m_s2 > 0 and self._surprise(transform) > 1.0:
             transform, fitness = self._second_opinion(image, previous, guess, method, transform, fitness, information)
         ok = self._plausible(transform, fitness)
@@ -133,7 +138,13 @@ class RGBDOdometry:
             ok = self._plausible(transform, fitness)
         if not ok:
             transform = guess if self._plausible(guess, 1.0) else np.eye(4)
-        doubtful = bool(degenerate or not ok or (self.config.max_accel_m_s2 > 0 and self._surprise(transform) > 1.0))
+        surprising = self.config.max_accel_m_s2 > 0 and self._surprise(transform) > 1.0
+        doubtful = bool(degenerate or not ok or surprising)
+        # A step that still departs from the prediction after a second opinion makes a poor prediction itself:
+        # the next frame is not coasted onto it. Coasting keeps the prediction's trust, but only for so long
+        # (a real change of motion while the view is blind must win in the end).
+        self._coasting = self._coasting + 1 if self.coasted > coasted else 0
+        self._trusted = ok and (not surprising or 0 < self._coasting * self._dt <= self.config.max_coast_s)
         self._velocity = transform
         return OdometryStep(transform, fitness, ok, doubtful)
 
@@ -158,7 +169,7 @@ class RGBDOdometry:
             if self._surprise(candidate) < self._surprise(transform) and candidate_fitness >= self.config.min_fitness:
                 transform, fitness = candidate, candidate_fitness
         if self.config.coast_surprise > 0 and self._surprise(transform) > self.config.coast_surprise \
-                and information is not None:
+                and information is not None and self._trusted:
             transform = keep_observable(self._velocity, transform, information, self.config.weak_eigenvalue)
             self.coasted += 1
         return transform, fitness

@@ -359,3 +359,25 @@ def test_two_landmarks_that_converge_onto_one_wall_are_merged():
     assert landmarks[1].merged_into == 0 and len(landmarks[0].observations) == 2 and not landmarks[1].observations
     normal, offset = graph.wall(0)
     assert abs(offset * normal[1] - 4.0) < 0.02  # the merged wall stays where both saw it
+
+
+def test_odometry_follows_a_sudden_change_of_direction_instead_of_coasting_on_the_old_one():
+    """At 30 Hz the tour turns its walking direction within one frame in front of a far wall (a yaw-slide
+    ambiguity): the stale constant-velocity prediction must not be coasted onto, frame after frame."""
+    from mapper.config import OdometryConfig
+    from mapper.odometry import RGBDOdometry
+    from mapper.sources.synthetic.building import Building
+    from mapper.sources.synthetic.tour import tour_length
+    from tests.conftest import synthetic_source
+
+    probe = synthetic_source("office_corridor.toml", 1, views="tour")
+    frames = tour_length(Building(probe.spec), probe.config.simulation)  # 30 Hz
+    source = synthetic_source("office_corridor.toml", frames, views="tour")
+    odometry = RGBDOdometry(source.intrinsics, OdometryConfig())
+    errors = []
+    for index in range(2276, 2300):  # the turn is at frame 2286
+        step = odometry.track(source[index])
+        if index > 2276:
+            relative = np.linalg.inv(source.ground_truth_pose(index - 1)) @ source.ground_truth_pose(index)
+            errors.append(np.linalg.norm((np.linalg.inv(relative) @ step.previous_from_current)[:3, 3]))
+    assert np.median(errors[10:]) < 0.005  # reached 1 mm; coasting on the old direction: 40 mm every frame

@@ -238,10 +238,11 @@ class PlanConfig:
     """Shorter wall pieces are dropped, m."""
     corner_snap_m: float = 0.5
     """A wall end this close to the line of a perpendicular wall is extended or trimmed to the corner, m."""
-    overhang_m: float = 0.0
+    overhang_m: float = 1.0
     """A wall end running on behind a perpendicular wall (an outside corner) by up to this is cut back, m
-    (0: off). Measured on office_corridor at 1.0: wall precision 0.90 -> 0.94, but cut ends leave corner
-    gaps that merge the corridor with an office (room IoU 0.92 -> 0.60); off until corners are joined."""
+    (0: off); only what the layout inferred there, never what was measured on the wall's own pixels (which
+    kept partitions from being cut at a desk's face and rooms from merging). As far as the layout may infer
+    past a measurement (max_inferred_m)."""
     door_width_m: tuple[float, float] = (0.6, 1.4)
     """A gap of this width inside a wall (or between its piece and a corner) is a door, m."""
     grid_m: float = 0.05

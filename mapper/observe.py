@@ -21,7 +21,7 @@ import numpy as np
 
 from frame_parser.intervals import pixel_rays
 from frame_parser.pipeline import FrameParse
-from mapper.plan import subtract_intervals
+from mapper.plan import subtract_intervals, union_intervals
 
 
 @dataclass(frozen=True)
@@ -42,6 +42,9 @@ class WallObservation:
         Pixels it was fitted from.
     through_c : (J, 2, 3) float64
         Stretches of the wall the frame saw through (an opening), same form as ``extent_c``.
+    measured_c : (I, 2, 3) float64
+        The part of ``extent_c`` measured on the wall's own pixels (Sec. II-D segments), not inferred by
+        the layout behind furniture or past the last measurement; same form.
     """
 
     normal_c: np.ndarray
@@ -50,6 +53,7 @@ class WallObservation:
     z_range_m: tuple[float, float]
     points: int
     through_c: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 3)))
+    measured_c: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 3)))
 
 
 @dataclass(frozen=True)
@@ -80,14 +84,18 @@ class KeyframeObservation:
 
 
 def observe(parse: FrameParse, max_range_m: float = 5.0, max_inferred_m: float = 1.0,
-            fan_step_rad: float = 0.05, through_heights_m: tuple[float, float] = (0.05, 0.7)) -> KeyframeObservation | None:
+            fan_step_rad: float = 0.05, through_heights_m: tuple[float, float] = (0.05, 0.7),
+            over_heights_m: tuple[float, float] = (0.1, 0.7)) -> KeyframeObservation | None:
     """Reduce a parse to a :class:`KeyframeObservation`; None when the frame has no floor.
 
     A wall's stretches lose the places the frame saw through it: where rays
     crossing the wall's plane low down (``through_heights_m`` above the
     floor: below any window sill, within any door) measured a surface well
     beyond it. That keeps a doorway a gap even when the layout closed it,
-    and drops the layout's stretches of a plane across open floor.
+    and drops the layout's stretches of a plane across open floor. Likewise
+    where rays crossing the plane ``over_heights_m`` above the wall's top
+    measured a surface beyond it: the frame saw over it, so it is furniture
+    lower than the room (a partition, a cabinet), not a wall.
     """
     manhattan = parse.manhattan
     if not manhattan.found:
@@ -136,6 +144,12 @@ def observe(parse: FrameParse, max_range_m: float = 5.0, max_inferred_m: float =
         for index, pieces in stretches.items():
             wall = parse.walls.walls[index]
             through = _seen_through(points_m, wall.axis, wall.position_m, floor_z, through_heights_m)
+            # Seen over: rays crossing the plane just above the wall's top measured the room behind it (a
+            # partition, a cabinet). A wall that leaves the image at the top shows no such rays.
+            top = float(wall.z_range_m[1])
+            over = _seen_through(points_m, wall.axis, wall.position_m, floor_z,
+                                 (top + over_heights_m[0], top + over_heights_m[1]))
+            through = union_intervals(np.array(through + over).reshape(-1, 2), 1e-6, 0.0)
             pieces = subtract_intervals(pieces, through)
 
             def on_wall(intervals):
@@ -147,8 +161,10 @@ def observe(parse: FrameParse, max_range_m: float = 5.0, max_inferred_m: float =
                     ends.append(to_camera(pair))
                 return np.array(ends).reshape(-1, 2, 3)
 
+            measured = subtract_intervals([list(m) for m in wall.segments_m], through)
             walls.append(WallObservation(wall.normal_c(rotation), wall.offset_m, on_wall(pieces),
-                                         tuple(float(z) for z in wall.z_range_m), int(wall.points), on_wall(through)))
+                                         tuple(float(z) for z in wall.z_range_m), int(wall.points), on_wall(through),
+                                         on_wall(measured)))
     return KeyframeObservation(parse.frame.index, manhattan.up_c.copy(), float(manhattan.camera_height_m),
                                manhattan.ceiling_height_m, tuple(walls), _floor_fan(parse, to_camera, max_range_m,
                                                                                      fan_step_rad))

@@ -98,6 +98,7 @@ class WallEvidence:
     keyframes: frozenset
     top_m: float
     through: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (J, 2) seen through (openings), m
+    measured: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (I, 2) part of stretches measured, m
 
 
 THROUGH_MERGE_M = 0.05
@@ -175,7 +176,8 @@ def merge_evidence(evidence: list[WallEvidence], association: AssociationConfig,
             float(np.average([m.offset for m in members], weights=weights)),
             np.concatenate([m.stretches for m in members]).reshape(-1, 2),
             frozenset().union(*(m.keyframes for m in members)), max(m.top_m for m in members),
-            np.concatenate([m.through for m in members]).reshape(-1, 2)))
+            np.concatenate([m.through for m in members]).reshape(-1, 2),
+            np.concatenate([m.measured for m in members]).reshape(-1, 2)))
     return sorted(merged, key=lambda e: e.id)
 
 
@@ -231,10 +233,22 @@ def build_plan(evidence: list[WallEvidence], floor_fans_w: list[np.ndarray], cam
         plan_walls.append(PlanWall(len(plan_walls), normal, float(e.offset), tuple(segments),
                                    (0.0, float(e.top_m)), len(e.keyframes)))
     rooms = _rooms(plan_walls, floor_fans_w, cameras_w, config)
-    return FloorPlan(tuple(plan_walls), tuple(doors), tuple(rooms))
+    return FloorPlan(tuple(plan_walls), tuple(_one_door_per_opening(doors)), tuple(rooms))
 
 
-def _inside(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+def _one_door_per_opening(doors: list[PlanDoor], thickness_m: float = 0.35, along_m: float = 0.3) -> list[PlanDoor]:
+    """Both faces of a wall show its doorway as a gap: one door per opening (the first face's), ids renumbered."""
+    kept: list[PlanDoor] = []
+    for door in doors:
+        along, across = (0, 1) if door.axis == "x" else (1, 0)
+        if any(k.axis == door.axis and abs(k.center[along] - door.center[along]) <= along_m
+               and abs(k.center[across] - door.center[across]) <= thickness_m for k in kept):
+            continue
+        kept.append(door)
+    return [PlanDoor(i, d.wall, d.center, d.width, d.axis) for i, d in enumerate(kept)]
+
+
+def inside_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     """(N,) bool: points (N, 2) inside a polygon (P, 2), even-odd rule."""
     x, y = points[:, 0:1], points[:, 1:2]
     x0, y0 = polygon[:, 0][None], polygon[:, 1][None]
@@ -273,7 +287,7 @@ def _seen_through(e: "WallEvidence", coordinate: float, piece: list[float], fans
         crossing = camera[1 - a] + fraction * (points[:, 1 - a] - camera[1 - a])
         through = (crossing >= lo) & (crossing <= hi) & (seen < needed)
         if through.any():
-            seen[through] += _inside(points[through], fan)
+            seen[through] += inside_polygon(points[through], fan)
     return float((seen >= needed).mean())
 
 
@@ -285,9 +299,12 @@ def _trim_overhangs(lines: list, overhang_m: float, reach_m: float, thickness_m:
     perpendicular wall, which no camera saw. A piece end that passes behind a
     perpendicular wall (against that wall's normal) by at most ``overhang_m``
     is cut back to it, unless the wall has a back face within ``thickness_m``
-    (a partition between two rooms, which walls continue past).
+    (a partition between two rooms, which walls continue past). Only the
+    inferred part is cut: what keyframes measured on the wall's own pixels
+    stays (a partition running on behind a desk's front face).
     """
     for e, coordinate, pieces in lines:
+        measured = union_intervals(e.measured, THROUGH_MERGE_M, 0.0)
         cuts = []  # perpendicular walls that would cut this line: (coordinate, sign)
         for other, other_coordinate, other_pieces in lines:
             if other.axis == e.axis or not any(lo - reach_m <= coordinate <= hi + reach_m for lo, hi in other_pieces):
@@ -305,23 +322,31 @@ def _trim_overhangs(lines: list, overhang_m: float, reach_m: float, thickness_m:
                 eligible = [c for c, sign in cuts
                             if -overhang_m <= (original[end] - c) * sign < 0 < (original[1 - end] - c) * sign]
                 if eligible:
-                    piece[end] = min(eligible, key=lambda c: abs(original[end] - c))
+                    cut = min(eligible, key=lambda c: abs(original[end] - c))
+                    # ... but not into what was measured between the cut and the end.
+                    if end == 1:
+                        reach = [min(hi, original[1]) for lo, hi in measured if hi > cut and lo < original[1]]
+                        piece[1] = max([cut] + reach)
+                    else:
+                        reach = [max(lo, original[0]) for lo, hi in measured if lo < cut and hi > original[0]]
+                        piece[0] = min([cut] + reach)
 
 
 def _snap_corners(lines: list, snap_m: float) -> None:
-    """Move wall ends near a perpendicular wall's line onto the corner (in place)."""
+    """Move wall ends near a perpendicular wall's line onto the corner (in place); the nearest line wins."""
     for e, coordinate, pieces in lines:
-        for other, other_coordinate, other_pieces in lines:
-            if other.axis == e.axis:
-                continue
-            # The other wall must reach (within snap) the point where the two lines cross.
-            if not any(lo - snap_m <= coordinate <= hi + snap_m for lo, hi in other_pieces):
-                continue
-            for piece in pieces:
-                for end in (0, 1):
-                    if abs(piece[end] - other_coordinate) <= snap_m:
-                        piece[end] = other_coordinate
-            for piece in pieces:
+        # The other wall must reach (within snap) the point where the two lines cross.
+        crossing = [other_coordinate for other, other_coordinate, other_pieces in lines
+                    if other.axis != e.axis and any(lo - snap_m <= coordinate <= hi + snap_m for lo, hi in other_pieces)]
+        if not crossing:
+            continue
+        crossing = np.array(crossing)
+        for piece in pieces:
+            for end in (0, 1):
+                distance = np.abs(crossing - piece[end])
+                if distance.min() <= snap_m:
+                    piece[end] = float(crossing[distance.argmin()])
+        for piece in pieces:
                 if piece[0] > piece[1]:
                     piece[0], piece[1] = piece[1], piece[0]
 

@@ -324,8 +324,10 @@ def _plan(landmarks: list[Landmark], observations: dict[int, KeyframeObservation
             float(np.median([world_offset(obs, poses[k], lm.normal_w) for k, obs in seen]))
         top = float(np.percentile([obs.z_range_m[1] for _, obs in seen], 90))
         through = np.concatenate([world_extent(obs, poses[k], lm.axis, obs.through_c) for k, obs in seen]).reshape(-1, 2)
+        measured = np.concatenate([world_extent(obs, poses[k], lm.axis, obs.measured_c)
+                                   for k, obs in seen]).reshape(-1, 2)
         evidence.append(WallEvidence(lm.id, lm.axis, lm.sign, offset, stretches, frozenset(k for k, _ in seen), top,
-                                     through))
+                                     through, measured))
     fans, cameras = [], []
     for k, obs in observations.items():
         if k not in poses:

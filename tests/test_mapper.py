@@ -1,5 +1,6 @@
 """The mapper: trajectory error, the wall graph correcting drift, the plan, the map and eval commands."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -301,6 +302,35 @@ def test_a_doorway_seen_through_is_cut_out_of_the_wall():
     assert len(pieces) == 2 and 0.85 <= pieces[1][0] - pieces[0][1] <= 1.0  # the layout's wall keeps a door
 
 
+def test_a_partition_seen_over_is_not_a_wall_but_a_wall_leaving_the_image_is():
+    from mapper.observe import _seen_through
+
+    floor_z = -1.4  # camera 1.4 m above the floor; a 1.6 m partition at x = 2 from y = -0.5 to 0.9, a wall at x = 4
+    y, z = np.meshgrid(np.arange(-1.0, 1.5, 0.01), np.arange(floor_z + 0.1, floor_z + 2.5, 0.05))
+    rays = np.stack([np.ones(y.size), y.ravel() / 2.0, z.ravel() / 2.0], axis=1)  # through (2, y, z)
+    hits_partition = (np.abs(rays[:, 1] * 2.0 - 0.2) < 0.7) & (rays[:, 2] * 2.0 - floor_z <= 1.6)
+    points = rays * np.where(hits_partition, 2.0, 4.0)[:, None]
+    over = _seen_through(points, 0, 2.0, floor_z, (1.6 + 0.1, 1.6 + 0.7))
+    assert len(over) == 1 and over[0][0] <= -0.5 and over[0][1] >= 0.9  # all of it (and the open space beside)
+    # A wall whose pixels end at the image's top edge (no rays above it): nothing seen over.
+    in_view = points[:, 2] - floor_z <= 1.6 + 2e-3
+    wall = rays[in_view] * 2.0
+    assert _seen_through(wall, 0, 2.0, floor_z, (1.6 + 0.1, 1.6 + 0.7)) == []
+
+
+def test_a_wall_end_snaps_to_the_nearest_perpendicular_wall():
+    from mapper.plan import _snap_corners
+
+    def evidence(axis, sign, coordinate):
+        return WallEvidence(0, axis, sign, sign * coordinate, np.zeros((0, 2)), frozenset({0}), 2.5)
+
+    wall = [evidence(1, 1.0, 0.0), 0.0, [[-0.05, 4.0]]]  # along x, its west end 5 cm past x = 0
+    lines = [wall, [evidence(0, 1.0, 0.0), 0.0, [[0.0, 3.0]]],  # the room's west wall
+             [evidence(0, 1.0, 0.45), 0.45, [[0.3, 1.0]]]]  # a cabinet's face 0.45 m in, also within reach
+    _snap_corners(lines, 0.5)
+    assert wall[2][0][0] == 0.0  # onto the corner, not onto the cabinet
+
+
 def test_a_wall_running_on_past_an_outside_corner_is_cut_back_but_not_past_a_partition():
     def evidence(j, axis, sign, coordinate, stretches):
         return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5)
@@ -313,8 +343,13 @@ def test_a_wall_running_on_past_an_outside_corner_is_cut_back_but_not_past_a_par
     plan = build_plan(room, [fan], [(np.array([3.0, 2.0]), 2.6)], AssociationConfig(), trim)
     south = next(w for w in plan.walls if w.normal == (0.0, 1.0))
     assert [round(v, 6) for v in south.segments[0]] == [0.0, 0.0, 6.0, 0.0]
-    untrimmed = build_plan(room, [fan], [(np.array([3.0, 2.0]), 2.6)], AssociationConfig(), PlanConfig())
+    untrimmed = build_plan(room, [fan], [(np.array([3.0, 2.0]), 2.6)], AssociationConfig(), PlanConfig(overhang_m=0.0))
     assert max(max(s[0], s[2]) for w in untrimmed.walls if w.normal == (0.0, 1.0) for s in w.segments) > 6.5
+    # What keyframes measured on the wall's own pixels is not cut: only the layout's inference past the corner.
+    measured = dataclasses.replace(room[2], measured=np.array([[-0.7, 2.0], [4.0, 6.8]]))
+    kept = build_plan(room[:2] + [measured] + room[3:], [fan], [(np.array([3.0, 2.0]), 2.6)], AssociationConfig(), trim)
+    south = next(w for w in kept.walls if w.normal == (0.0, 1.0))
+    assert [round(v, 6) for v in south.segments[0]] == [-0.7, 0.0, 6.8, 0.0]
     # A partition at x = 3 with both faces: the long wall goes on into the next room.
     partition = [evidence(4, 0, -1.0, 2.925, [[0.0, 4.0]]), evidence(5, 0, 1.0, 3.075, [[0.0, 4.0]])]
     long_wall = [evidence(2, 1, 1.0, 0.0, [[0.0, 3.8]])]  # measured 0.8 m past the partition

@@ -27,8 +27,11 @@ _SINGLE_THREAD_ENV = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREAD
 _worker_config: Config | None = None
 
 
-def parse_keyframe(frame, config: Config):
+def parse_keyframe(frame, config: Config, stages: bool = False):
     """Parse one frame and reduce it to what the mapper keeps.
+
+    With ``stages``, a fourth value: the parser's label images at half
+    resolution, ``{"segments", "planes", "layout"}`` (for a viewer).
 
     Returns
     -------
@@ -45,17 +48,25 @@ def parse_keyframe(frame, config: Config):
     started = time.perf_counter()
     parse = parse_frame(frame, config.parser, config.sensor)
     observation = observe(parse, config.mapper.plan.max_range_m, config.mapper.plan.max_inferred_m)
-    return observation, parse.reason, 1000.0 * (time.perf_counter() - started)
+    elapsed_ms = 1000.0 * (time.perf_counter() - started)
+    if not stages:
+        return observation, parse.reason, elapsed_ms
+    images = {"segments": parse.segmentation.labels[::2, ::2].copy(), "planes": parse.planes.labels[::2, ::2].copy(),
+              "layout": parse.layout_labels[::2, ::2].copy()}
+    return observation, parse.reason, elapsed_ms, images
 
 
-def _initialize(config: Config) -> None:
-    global _worker_config
-    _worker_config = config
+def _initialize(config: Config, stages: bool = False) -> None:
+    global _worker_config, _worker_stages
+    _worker_config, _worker_stages = config, stages
     import frame_parser.pipeline  # noqa: F401  (import cost paid before the first keyframe)
 
 
+_worker_stages = False
+
+
 def _parse_in_worker(frame):
-    return parse_keyframe(frame, _worker_config)
+    return parse_keyframe(frame, _worker_config, _worker_stages)
 
 
 def _ready() -> int:
@@ -105,6 +116,8 @@ class KeyframeParser:
         Worker processes; 0 parses synchronously in the caller.
     max_in_flight : int
         Keyframes queued before :meth:`submit` waits for the oldest.
+    stages : bool
+        Results carry the parser's label images too (see :func:`parse_keyframe`).
 
     Examples
     --------
@@ -116,21 +129,22 @@ class KeyframeParser:
     ...         use(done_key, result[0])
     """
 
-    def __init__(self, config: Config, workers: int = 1, max_in_flight: int = 3) -> None:
+    def __init__(self, config: Config, workers: int = 1, max_in_flight: int = 3, stages: bool = False) -> None:
         self.config = config
+        self.stages = stages
         self.max_in_flight = max(1, int(max_in_flight))
         self._pending: deque[tuple[int, Future | _Done]] = deque()
         self._pool = None
         if workers > 0:
             with _single_threaded_blas():
                 self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                                                 initializer=_initialize, initargs=(config,))
+                                                 initializer=_initialize, initargs=(config, stages))
                 self._pool.submit(_ready).result()  # start the worker now, with the environment above
 
     def submit(self, key: int, frame) -> list:
         """Queue ``frame`` (keyframe ``key``); return the results ready now, oldest first."""
         if self._pool is None:
-            self._pending.append((key, _Done(parse_keyframe(frame, self.config))))
+            self._pending.append((key, _Done(parse_keyframe(frame, self.config, self.stages))))
         else:
             self._pending.append((key, self._pool.submit(_parse_in_worker, frame)))
         ready = []

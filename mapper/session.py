@@ -63,8 +63,13 @@ class MapResult:
 
 
 def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", every: int = 1,
-                 limit: int | None = None, progress=None) -> MapResult:
-    """Map a source into a floor plan (see the module docstring)."""
+                 limit: int | None = None, progress=None, recorder=None) -> MapResult:
+    """Map a source into a floor plan (see the module docstring).
+
+    ``recorder`` (a :class:`mapper.export.rerun_recording.RerunRecorder`, or
+    anything with its ``frame`` / ``keyframe`` / ``plan`` methods) is told
+    every frame, every keyframe and the growing plan.
+    """
     if poses not in POSES:
         raise ValueError(f"poses must be one of {POSES}, got {poses!r}")
     if poses == "gt" and not source.has_ground_truth:
@@ -93,7 +98,8 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     def add_keyframe(k: int, result) -> bool:
         """Put parsed keyframe ``k`` in the graph; False when the map has not started and ``k`` has no floor."""
         nonlocal world_from_odom
-        observation, reason, parse_ms = result
+        observation, reason, parse_ms = result[:3]
+        key_frame = held.pop(k, None)
         timings["parse"].append(parse_ms)
         if observation is None:
             failures.append((k, reason))
@@ -129,12 +135,19 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         if walls:
             corrections["merged"] += _merge_converged(graph, landmarks, {j for j, *_ in walls}, mapper)
         timings["graph"].append(1000.0 * (time.perf_counter() - t1))
+        if recorder is not None and key_frame is not None:
+            recorder.keyframe(key_frame, observation, result[3] if len(result) > 3 else None, len(walls),
+                              len(landmarks))
+            if len(keyframes) % recorder.plan_every == 0:
+                recorder.plan(_plan(landmarks, observations, graph.poses(),
+                                    {lm.id: _landmark_offset(graph, lm) for lm in landmarks}, config))
         return True
 
     graph_odom: dict[int, np.ndarray] = {}
     heights: list[float] = []  # camera heights above the floor measured so far
     corrections = {"turned": 0, "moved": 0, "merged": 0}
-    with KeyframeParser(config, mapper.parse_workers, mapper.parse_queue) as parser:
+    held: dict = {}  # keyframe -> its frame, until parsed (only for a recorder)
+    with KeyframeParser(config, mapper.parse_workers, mapper.parse_queue, stages=recorder is not None) as parser:
         for frame in source.frames(every=every, limit=limit):
             started = time.perf_counter()
             if odometry is not None:
@@ -159,6 +172,8 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                 decided[k] = (odom.copy(), not lost_since_keyframe, doubt > 0)
                 doubt = max(doubt - 1, 0)
                 last_key, keyframe_odom, lost_since_keyframe = k, odom.copy(), False
+                if recorder is not None:
+                    held[k] = frame
                 ready = parser.submit(k, frame)
                 if world_from_odom is None:  # until the map starts, wait: a keyframe without a floor is dropped
                     ready += parser.drain()
@@ -170,6 +185,12 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
             anchors.append(None if last_key is None else (last_key, np.linalg.inv(keyframe_odom) @ odom))
             odometry_poses.append(odom.copy())
             timings["frame"].append(1000.0 * (time.perf_counter() - started))
+            if recorder is not None:
+                estimate = None
+                if world_from_odom is not None and keyframes:
+                    newest = keyframes[-1]
+                    estimate = graph.pose(newest) @ np.linalg.inv(graph_odom[newest]) @ odom
+                recorder.frame(frame, estimate, {"odometry": timings["odometry"][-1], "frame": timings["frame"][-1]})
             if progress is not None:
                 progress(len(frame_indices))
         for done, result in parser.drain():

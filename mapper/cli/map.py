@@ -15,6 +15,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--limit", type=int, metavar="N", help="use at most N frames")
     parser.add_argument("--poses", choices=("odometry", "gt"), default="odometry",
                         help="camera poses from RGB-D odometry (default) or the source's ground truth")
+    viewer = parser.add_mutually_exclusive_group()
+    viewer.add_argument("--rerun", metavar="FILE.rrd", help="record the run for the rerun viewer (rerun FILE.rrd)")
+    viewer.add_argument("--spawn", action="store_true", help="stream the run to a new rerun viewer")
+    viewer.add_argument("--connect", metavar="ADDR", help="stream the run to a running rerun viewer (HOST:PORT or URL)")
 
 
 def run(args) -> int:
@@ -25,9 +29,21 @@ def run(args) -> int:
     from mapper.session import map_sequence
 
     config, source, out, total = start_run(args)
+    recorder = None
+    if args.rerun or args.spawn or args.connect:
+        from mapper.export.rerun_recording import RerunRecorder
+
+        recorder = RerunRecorder(source.intrinsics, save=args.rerun, spawn=args.spawn, connect=args.connect)
     progress = Progress("map")
     started = time.perf_counter()
-    result = map_sequence(source, config, args.poses, args.every, args.limit, lambda done: progress(done, total))
+    try:
+        result = map_sequence(source, config, args.poses, args.every, args.limit, lambda done: progress(done, total),
+                              recorder)
+        if recorder is not None:
+            recorder.finish(result)
+    finally:
+        if recorder is not None:
+            recorder.close()
     elapsed = time.perf_counter() - started
     write_map(result, out)
     summary = map_summary(result, source, args.poses, elapsed)

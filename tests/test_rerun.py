@@ -1,0 +1,56 @@
+"""``floorplan map --rerun``: the recording is written, read back with rerun's own tools, and holds the run."""
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from tests.test_cli import SPECS, assert_one_line_error, floorplan
+
+EXPECTED = {  # entity -> a component it must carry
+    "/world": "ViewCoordinates:xyz",
+    "/world/camera": "Transform3D:translation",
+    "/world/camera/image": "Pinhole:image_from_camera",
+    "/world/camera/image/rgb": "EncodedImage:blob",
+    "/world/camera/image/depth": "DepthImage:buffer",
+    "/world/camera/image/segments": "SegmentationImage:buffer",
+    "/world/camera/image/planes": "SegmentationImage:buffer",
+    "/world/camera/image/layout": "SegmentationImage:buffer",
+    "/world/trajectory": "LineStrips3D:strips",
+    "/world/walls": "Mesh3D:vertex_positions",
+    "/world/plan": "LineStrips3D:strips",
+    "/stats/walls_in_view": "Scalars:scalars",
+    "/stats/landmarks": "Scalars:scalars",
+    "/stats/plan_walls": "Scalars:scalars",
+    "/stats/ms/odometry": "Scalars:scalars",
+}
+
+
+def rerun_cli() -> str:
+    found = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
+    assert found, "the rerun-sdk package installs the rerun command next to python"
+    return found
+
+
+def test_map_writes_a_rerun_recording_that_rerun_reads_back(tmp_path):
+    recording = tmp_path / "run.rrd"
+    result = floorplan("map", SPECS / "two_rooms.toml", "--limit", "60", "--every", "2", "--poses", "gt",
+                       "--out", tmp_path / "map", "--rerun", recording)
+    assert result.returncode == 0, result.stderr
+    verify = subprocess.run([rerun_cli(), "rrd", "verify", str(recording)], capture_output=True, text=True, timeout=120)
+    assert verify.returncode == 0, verify.stderr
+    printed = subprocess.run([rerun_cli(), "rrd", "print", str(recording)], capture_output=True, text=True, timeout=120)
+    assert printed.returncode == 0, printed.stderr
+    columns: dict[str, set] = {}
+    for entity, data in re.findall(r" - (/\S+) - data columns: \[([^\]]*)\]", printed.stdout):
+        columns.setdefault(entity, set()).update(data.split())
+    for entity, component in EXPECTED.items():
+        assert component in columns.get(entity, set()), f"{entity} lacks {component}"
+    assert any(entity.startswith("/view/") for entity in columns)  # the default blueprint came along
+
+
+def test_a_recording_into_a_missing_folder_is_one_line(tmp_path):
+    result = floorplan("map", SPECS / "two_rooms.toml", "--limit", "4", "--out", tmp_path / "map",
+                       "--rerun", tmp_path / "no" / "run.rrd")
+    assert_one_line_error(result, "run.rrd")

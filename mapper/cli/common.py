@@ -24,9 +24,12 @@ def prepare_out_dir(path: str | Path) -> Path:
     return path
 
 
-def add_source_arguments(parser, source_help: str = "a recording folder, a spec .toml or synthetic:SEED") -> None:
-    """SOURCE, or --rgb and --depth for one pair; --camera and --config."""
+def add_source_arguments(parser, source_help: str = "a recording folder, an .mcap file, a spec .toml or "
+                                                   "synthetic:SEED") -> None:
+    """SOURCE, or --rgb and --depth for one pair; --camera and --config; MCAP topics."""
     parser.add_argument("source", nargs="?", metavar="SOURCE", help=source_help)
+    parser.add_argument("--rgb-topic", metavar="TOPIC", help="MCAP: the colour image topic (default: detected)")
+    parser.add_argument("--depth-topic", metavar="TOPIC", help="MCAP: the depth image topic (default: detected)")
     parser.add_argument("--rgb", metavar="FILE", help="a single colour image (with --depth)")
     parser.add_argument("--depth", metavar="FILE", help="a single 16-bit depth PNG (with --rgb)")
     parser.add_argument("--camera", metavar="FILE", help="camera.json to use when the recording has none")
@@ -42,7 +45,8 @@ def open_from_args(args, config):
             raise InputError("give either SOURCE or both --rgb and --depth")
         return open_pair(args.rgb, args.depth, args.camera, config)
     if args.source:
-        return open_source(args.source, args.camera, config)
+        return open_source(args.source, args.camera, config, getattr(args, "rgb_topic", None),
+                           getattr(args, "depth_topic", None))
     raise InputError("no SOURCE given (a recording folder, a spec .toml, synthetic:SEED, or --rgb/--depth)")
 
 

@@ -17,17 +17,20 @@ from frame_parser.errors import InputError
 from mapper.sources.base import FrameSource, SkippedFrame, frame_name
 
 
-def open_source(path: str | Path, camera: str | Path | None = None, config=None) -> FrameSource:
+def open_source(path: str | Path, camera: str | Path | None = None, config=None, rgb_topic: str | None = None,
+                depth_topic: str | None = None) -> FrameSource:
     """Open any supported recording.
 
     Parameters
     ----------
     path : str or Path
-        A recording folder, a building spec ``.toml``, or ``synthetic:SEED``.
+        A recording folder, an ``.mcap`` file, a building spec ``.toml``, or ``synthetic:SEED``.
     camera : path, optional
         A ``camera.json`` to use when the folder has none.
     config : mapper.config.Config, optional
         Defaults if omitted.
+    rgb_topic, depth_topic : str, optional
+        MCAP topics to read instead of the detected ones.
 
     Raises
     ------
@@ -50,6 +53,10 @@ def open_source(path: str | Path, camera: str | Path | None = None, config=None)
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such file or directory")
+    if path.is_file() and path.suffix.lower() == ".mcap":
+        from mapper.sources.mcap_source import McapSource
+
+        return McapSource.open(path, camera, config, rgb_topic, depth_topic)
     from mapper.sources.redwood import RedwoodSource, is_redwood_folder
     from mapper.sources.tum import TumSource, is_tum_folder
 
@@ -59,7 +66,7 @@ def open_source(path: str | Path, camera: str | Path | None = None, config=None)
         return RedwoodSource.open(path, camera, config)
     raise InputError(
         f"{path}: not a recording this tool reads (expected a TUM folder with rgb.txt and depth.txt, "
-        "a Redwood folder with image/ or color/ and depth/, a building spec .toml, or synthetic:SEED)"
+        "a Redwood folder with image/ or color/ and depth/, an .mcap file, a building spec .toml, or synthetic:SEED)"
     )
 
 

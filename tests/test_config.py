@@ -23,6 +23,15 @@ def test_sensor_files_agree_with_the_published_table(name):
     assert config.camera.depth_scale == published.depth_scale
 
 
+def test_the_realsense_file_loads_with_a_stereo_noise_model():
+    config = load_config(CONFIGS / "realsense_d435.toml")
+    assert config.camera.intrinsics().width == 640 and config.camera.depth_scale == 1000.0
+    sensor = config.sensor
+    # sigma_Z = c Z^2 and the stereo relation c = sigma_d / (f b) with sigma_d = 0.08 px
+    assert abs(sensor.depth_noise_coeff_per_m - 0.08 / sensor.focal_baseline_px_m) < 1e-4
+    assert sensor.max_range_m > sensor.min_range_m > 0
+
+
 def test_override_keeps_other_defaults(tmp_path):
     path = tmp_path / "c.toml"
     path.write_text("[simulation]\nframes = 7\n[sensor]\nmax_range_m = 5\n")

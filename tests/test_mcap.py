@@ -1,5 +1,7 @@
 """MCAP recordings as frame sources: files the tests write with the mcap library and the published schemas."""
 
+import json
+
 import cv2
 import numpy as np
 import pytest
@@ -164,3 +166,34 @@ def test_topics_can_be_named_and_bad_mcaps_are_one_clear_error(tmp_path, frames)
     assert_one_line_error(floorplan("info", path, "--rgb-topic", "/nope"), "--rgb-topic /nope")
     described = floorplan("info", path, "--json")
     assert described.returncode == 0 and '"kind": "mcap"' in described.stdout
+
+
+def test_map_writes_poses_walls_and_plan_as_mcap_for_foxglove(tmp_path):
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    from tests.test_cli import SPECS
+
+    out = tmp_path / "run.mcap"
+    result = floorplan("map", SPECS / "two_rooms.toml", "--limit", "40", "--every", "2", "--poses", "gt",
+                       "--out", tmp_path / "map", "--mcap-out", out)
+    assert result.returncode == 0, result.stderr
+    plan = json.loads((tmp_path / "map" / "floorplan.json").read_text())
+    messages: dict[str, list] = {}
+    with open(out, "rb") as handle:
+        reader = make_reader(handle, decoder_factories=[DecoderFactory()])
+        schemas = {c.topic: reader.get_summary().schemas[c.schema_id].name
+                   for c in reader.get_summary().channels.values()}
+        for _, channel, _, decoded in reader.iter_decoded_messages():
+            messages.setdefault(channel.topic, []).append(decoded)
+    assert schemas == {"/tf": "foxglove.FrameTransform", "/trajectory": "foxglove.PosesInFrame",
+                       "/walls": "foxglove.SceneUpdate", "/floorplan": "foxglove.SceneUpdate"}
+    assert len(messages["/tf"]) == 40 and len(messages["/trajectory"][0].poses) == 40
+    (walls,) = messages["/walls"]
+    assert len(walls.entities) == len(plan["walls"]) > 0
+    assert sum(len(e.cubes) for e in walls.entities) == sum(len(w["segments"]) for w in plan["walls"])
+    (drawing,) = messages["/floorplan"]
+    texts = [t.text for e in drawing.entities for t in e.texts]
+    assert len(texts) == len(plan["rooms"]) and all("m\u00b2" in t for t in texts)
+    with pytest.raises(InputError, match="no image topics"):  # a map is not a recording
+        open_source(out)

@@ -15,6 +15,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--limit", type=int, metavar="N", help="use at most N frames")
     parser.add_argument("--poses", choices=("odometry", "gt"), default="odometry",
                         help="camera poses from RGB-D odometry (default) or the source's ground truth")
+    parser.add_argument("--mcap-out", metavar="FILE.mcap",
+                        help="also write poses, walls and the plan as MCAP (Foxglove schemas)")
     viewer = parser.add_mutually_exclusive_group()
     viewer.add_argument("--rerun", metavar="FILE.rrd", help="record the run for the rerun viewer (rerun FILE.rrd)")
     viewer.add_argument("--spawn", action="store_true", help="stream the run to a new rerun viewer")
@@ -28,6 +30,12 @@ def run(args) -> int:
     from mapper.export.outputs import map_summary, write_map
     from mapper.session import map_sequence
 
+    from pathlib import Path
+
+    from frame_parser.errors import InputError
+
+    if args.mcap_out and (Path(args.mcap_out).is_dir() or not Path(args.mcap_out).parent.exists()):
+        raise InputError(f"{args.mcap_out}: cannot write an MCAP there (a folder, or its folder is missing)")
     config, source, out, total = start_run(args)
     recorder = None
     if args.rerun or args.spawn or args.connect:
@@ -46,6 +54,10 @@ def run(args) -> int:
             recorder.close()
     elapsed = time.perf_counter() - started
     write_map(result, out)
+    if args.mcap_out:
+        from mapper.export.mcap_out import write_mcap
+
+        write_mcap(result, args.mcap_out)
     summary = map_summary(result, source, args.poses, elapsed)
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     print(f"map: {summary['frames']} frames, {summary['keyframes']} keyframes, {summary['walls']} walls, "

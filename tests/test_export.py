@@ -135,3 +135,13 @@ def test_a_doorway_in_a_partition_is_one_door(faces):
     walls = [evidence(0, 0, -1.0, 3.95, [[0.0, 1.0], [2.0, 3.0]]), evidence(1, 0, 1.0, 4.05, [[0.0, 1.0], [2.0, 3.0]])]
     plan = build_plan(walls[:faces], [], [], AssociationConfig(), PlanConfig())
     assert len(plan.doors) == 1 and plan.doors[0].id == 0
+
+
+def test_a_plan_of_one_wall_still_fits_its_scale_bar_and_axes():
+    plan = FloorPlan((PlanWall(0, (1.0, 0.0), 0.0, ((0.0, 0.0, 0.0, 4.0),), (0.0, 2.5), 3),), (), ())
+    root = ET.fromstring(render_svg(plan).encode("utf-8"))
+    x0, _, width, _ = map(float, root.get("viewBox").split())
+    bar = next(g for g in root.iter(f"{SVG}g") if g.get("id") == "scale-bar")
+    right = max(float(r.get("x")) + float(r.get("width")) for r in bar.iter(f"{SVG}rect"))
+    axes = next(g for g in root.iter(f"{SVG}g") if g.get("id") == "axes")
+    assert right < x0 + width and all(float(line.get("x2")) < x0 + width for line in axes.iter(f"{SVG}line"))

@@ -47,6 +47,9 @@ def render_svg(plan: FloorPlan, trajectory_xy: np.ndarray | None = None, title: 
     """The SVG document (a string)."""
     x0, y0, x1, y1 = plan_bounds(plan, trajectory_xy)
     x0, y0, x1, y1 = x0 - MARGIN_M, y0 - MARGIN_M - 0.6, x1 + MARGIN_M, y1 + MARGIN_M  # room for the scale bar
+    bar = scale_bar_m(max(x1 - x0, y1 - y0))
+    bar = bar if 0.3 + bar + 1.6 <= max(x1 - x0, 2.0 * bar) else scale_bar_m(x1 - x0)
+    x1 = max(x1, x0 + 0.3 + bar + 1.6)  # a narrow plan (one wall seen) still fits its scale bar and axes
     width, height = x1 - x0, y1 - y0
     out = ['<?xml version="1.0" encoding="UTF-8"?>',
            f'<svg xmlns="http://www.w3.org/2000/svg" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" '
@@ -97,7 +100,6 @@ def render_svg(plan: FloorPlan, trajectory_xy: np.ndarray | None = None, title: 
                    f'{_sweep(door):d} {bx:.3f} {-by:.3f}" stroke-width="0.01"/></g>')
     out.append('</g>')
 
-    bar = scale_bar_m(max(width, height))
     bx, by = x0 + 0.3, y0 + 0.35
     out.append('<g id="annotations" inkscape:groupmode="layer" inkscape:label="annotations" fill="#222">')
     out.append(f'<g id="scale-bar"><rect x="{bx:.3f}" y="{-by - 0.05:.3f}" width="{bar / 2:.3f}" height="0.05"/>'

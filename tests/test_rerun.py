@@ -54,3 +54,33 @@ def test_a_recording_into_a_missing_folder_is_one_line(tmp_path):
     result = floorplan("map", SPECS / "two_rooms.toml", "--limit", "4", "--out", tmp_path / "map",
                        "--rerun", tmp_path / "no" / "run.rrd")
     assert_one_line_error(result, "run.rrd")
+
+
+def test_map_streams_to_a_running_viewer_with_connect(tmp_path):
+    import signal
+    import socket
+    import time
+
+    with socket.socket() as probe:  # a free port
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    saved = tmp_path / "received.rrd"
+    server = subprocess.Popen([rerun_cli(), "--serve-grpc", "--port", str(port), "--save", str(saved)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:  # wait until the server listens
+            with socket.socket() as client:
+                if client.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.2)
+        result = floorplan("map", SPECS / "two_rooms.toml", "--limit", "20", "--every", "2", "--poses", "gt",
+                           "--out", tmp_path / "map", "--connect", f"127.0.0.1:{port}")
+        assert result.returncode == 0, result.stderr
+        time.sleep(1.0)
+    finally:
+        server.send_signal(signal.SIGINT)  # the server finishes the file on Ctrl-C
+        server.wait(timeout=30)
+    printed = subprocess.run([rerun_cli(), "rrd", "print", str(saved)], capture_output=True, text=True, timeout=120)
+    entities = set(re.findall(r" - (/\S+) - data columns", printed.stdout))
+    assert {"/world/camera", "/world/camera/image/layout", "/world/plan"} <= entities

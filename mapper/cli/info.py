@@ -23,7 +23,14 @@ def run(args) -> int:
     source = open_from_args(args, config)
     info = source.describe()
     if args.check:
-        read = sum(1 for _ in source.frames(args.every, args.limit))
+        from mapper.cli.common import Progress
+
+        total = len(range(0, len(source), args.every))
+        total = min(total, args.limit) if args.limit else total
+        progress, read = Progress("check"), 0
+        for _ in source.frames(args.every, args.limit):
+            read += 1
+            progress(read, total)
         info["checked"] = {"read": read, "skipped": len(source.skipped),
                            "skipped_frames": [{"index": s.index, "reason": s.reason} for s in source.skipped]}
     if args.json:

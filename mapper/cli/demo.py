@@ -85,8 +85,11 @@ def run(args) -> int:
 
     parse_dir = out / "parse"
     timings, telling = [], None
+    progress = Progress("parse")
+    to_parse = len(range(0, len(source), max(args.parse_every, 1)))
     for frame in source.frames(every=max(args.parse_every, 1)):
         parse = parse_frame(frame, config.parser, config.sensor)
+        progress(len(timings) + 1, to_parse)
         write_parse(parse, parse_dir / "frames" / frame_name(frame.index))
         timings.append(parse.timings_ms["total"])
         if parse.ok and (telling is None or len(parse.walls.observed) > telling[1]):
@@ -100,6 +103,7 @@ def run(args) -> int:
 
     from mapper.evaluation.plan import evaluate_map, transform_plan
     from mapper.export.outputs import map_summary, write_map
+    from mapper.config import write_resolved
     from mapper.session import map_sequence
     from mapper.viz.sheets import draw_map
 
@@ -107,8 +111,10 @@ def run(args) -> int:
     for poses in ("gt", "odometry"):
         map_dir = prepare_out_dir(out / f"map_{poses}")
         t0 = time.perf_counter()
-        result = map_sequence(source, config, poses)
+        progress = Progress(f"map ({poses} poses)")
+        result = map_sequence(source, config, poses, progress=lambda done: progress(done, len(source)))
         write_map(result, map_dir)
+        write_resolved(config, map_dir)
         (map_dir / "summary.json").write_text(json.dumps(map_summary(result, source, poses,
                                                                      time.perf_counter() - t0), indent=1) + "\n")
         scores_map = evaluate_map(map_dir, sequence_dir)

@@ -197,3 +197,41 @@ def test_map_writes_poses_walls_and_plan_as_mcap_for_foxglove(tmp_path):
     assert len(texts) == len(plan["rooms"]) and all("m\u00b2" in t for t in texts)
     with pytest.raises(InputError, match="no image topics"):  # a map is not a recording
         open_source(out)
+
+
+def test_a_foxglove_mcap_in_json_encoding_reads_too(tmp_path, frames):
+    import base64
+
+    from mcap.writer import Writer
+
+    written, intrinsics = frames
+    path = tmp_path / "fox_json.mcap"
+    with open(path, "wb") as handle:
+        writer = Writer(handle)
+        writer.start()
+        # Foxglove's JSON schemas are jsonschema text; reading needs only their names.
+        schemas = {name: writer.register_schema(f"foxglove.{name}", "jsonschema", b"{}")
+                   for name in ("RawImage", "CameraCalibration")}
+        channels = {topic: writer.register_channel(topic, "json", schemas[name])
+                    for topic, name in (("/rgb", "RawImage"), ("/depth", "RawImage"), ("/info", "CameraCalibration"))}
+        k = intrinsics
+        for i, frame in enumerate(written):
+            ns = 10_000_000_000 + i * 50_000_000
+            stamp = {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+            h, w = frame.depth_m.shape
+            messages = {"/rgb": {"timestamp": stamp, "frame_id": "cam", "width": w, "height": h, "encoding": "rgb8",
+                                 "step": 3 * w, "data": base64.b64encode(frame.rgb.tobytes()).decode()},
+                        "/depth": {"timestamp": stamp, "frame_id": "cam", "width": w, "height": h,
+                                   "encoding": "16UC1", "step": 2 * w,
+                                   "data": base64.b64encode(np.round(frame.depth_m * 1000).astype(np.uint16)
+                                                            .tobytes()).decode()}}
+            if i == 0:
+                messages["/info"] = {"timestamp": stamp, "frame_id": "cam", "width": w, "height": h,
+                                     "K": [k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1]}
+            for topic, message in messages.items():
+                writer.add_message(channels[topic], ns, json.dumps(message).encode(), ns)
+        writer.finish()
+    source = open_source(path)
+    assert source.topics == ("/rgb", "/depth") and len(source) == 3 and source.intrinsics == intrinsics
+    frame = source[1]
+    assert np.array_equal(frame.rgb, written[1].rgb) and np.abs(frame.depth_m - written[1].depth_m).max() <= 5e-4 + 1e-6

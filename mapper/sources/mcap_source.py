@@ -4,8 +4,8 @@ Supported messages, decoded with the published schemas the file carries:
 
 - ROS 2 (CDR): ``sensor_msgs/msg/Image``, ``sensor_msgs/msg/CompressedImage``
   and ``sensor_msgs/msg/CameraInfo``;
-- Foxglove (protobuf): ``foxglove.RawImage``, ``foxglove.CompressedImage``
-  and ``foxglove.CameraCalibration``.
+- Foxglove (protobuf, or Foxglove's JSON encoding): ``foxglove.RawImage``,
+  ``foxglove.CompressedImage`` and ``foxglove.CameraCalibration``.
 
 Topics are found from the first message of each image channel: depth is
 ``16UC1`` / ``mono16`` (millimetres) or ``32FC1`` (metres), also as a
@@ -50,7 +50,30 @@ def _decoders():
     from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoders
     from mcap_ros2.decoder import DecoderFactory as Ros2Decoders
 
-    return [Ros2Decoders(), ProtobufDecoders()]
+    return [Ros2Decoders(), ProtobufDecoders(), _FoxgloveJsonDecoders()]
+
+
+class _FoxgloveJsonDecoders:  # mcap's DecoderFactory interface: decoder_for
+    """Foxglove's JSON encoding of its schemas (``bytes`` fields base64, times as ``{sec, nsec}``), read into
+    objects with the protobuf messages' attribute names, so that one code path reads both."""
+
+    def decoder_for(self, message_encoding: str, schema):
+        if message_encoding != "json" or schema is None or not schema.name.startswith("foxglove."):
+            return None
+        return _decode_foxglove_json
+
+
+def _decode_foxglove_json(data: bytes):
+    import base64
+    import json
+    from types import SimpleNamespace
+
+    fields = json.loads(data)
+    stamp = fields.get("timestamp") or {}
+    fields["timestamp"] = SimpleNamespace(seconds=int(stamp.get("sec", 0)), nanos=int(stamp.get("nsec", 0)))
+    if isinstance(fields.get("data"), str):
+        fields["data"] = base64.b64decode(fields["data"])
+    return SimpleNamespace(**fields)
 
 
 def _stamp(message) -> float:

@@ -156,17 +156,24 @@ class RGBDOdometry:
         wrong (a turn that stops or starts): align again from no motion, and
         with the other method; the best-supported answer wins (fitness is
         compared within one method only: intensity terms make the hybrid's
-        run higher). Still unbelievable, the directions the view constrains
-        only weakly take the prediction.
+        run higher), and the other method's only when it is nearer the
+        prediction — but not over an answer both starts agreed on unless it
+        has more support (a turn that starts within one frame: the stale
+        prediction pulls the other method its way). Still unbelievable, the
+        directions the view constrains only weakly take the prediction.
         """
+        agreed = False  # two starts converged to one answer: the view, not the start, decided it
         if not np.allclose(guess, np.eye(4)):
             still, still_fitness = self._align(image, previous, np.eye(4), method)
+            agreed = self._gates_apart(still, transform) < 1.0
             if still_fitness > fitness:
                 transform, fitness = still, still_fitness
         if self._surprise(transform) > 1.0:
             other = self._fallback if method != self._fallback else odometry_method(self._o3d, "point_to_plane")
             candidate, candidate_fitness = self._align(image, previous, guess, other)
-            if self._surprise(candidate) < self._surprise(transform) and candidate_fitness >= self.config.min_fitness:
+            # Nearer the prediction wins; against an answer two starts agreed on, only with more support.
+            if self._surprise(candidate) < self._surprise(transform) and candidate_fitness >= self.config.min_fitness \
+                    and (not agreed or candidate_fitness > fitness):
                 transform, fitness = candidate, candidate_fitness
         if self.config.coast_surprise > 0 and self._surprise(transform) > self.config.coast_surprise \
                 and information is not None and self._trusted:
@@ -223,7 +230,11 @@ class RGBDOdometry:
 
     def _surprise(self, transform: np.ndarray) -> float:
         """How far a step departs from the constant-velocity prediction, in units of the acceleration gates."""
-        translation, rotation = motion_since(np.linalg.inv(self._velocity) @ transform)
+        return self._gates_apart(self._velocity, transform)
+
+    def _gates_apart(self, a: np.ndarray, b: np.ndarray) -> float:
+        """How far two steps differ, in units of the acceleration gates over one frame."""
+        translation, rotation = motion_since(np.linalg.inv(a) @ b)
         dt2 = self._dt ** 2
         return max(translation / (self.config.max_accel_m_s2 * dt2),
                    rotation / (self.config.max_angular_accel_deg_s2 * dt2))

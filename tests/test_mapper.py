@@ -416,3 +416,30 @@ def test_odometry_follows_a_sudden_change_of_direction_instead_of_coasting_on_th
             relative = np.linalg.inv(source.ground_truth_pose(index - 1)) @ source.ground_truth_pose(index)
             errors.append(np.linalg.norm((np.linalg.inv(relative) @ step.previous_from_current)[:3, 3]))
     assert np.median(errors[10:]) < 0.005  # reached 1 mm; coasting on the old direction: 40 mm every frame
+
+
+def test_odometry_keeps_the_answer_two_starts_agree_on_when_a_turn_starts():
+    """synthetic:11 at 15 Hz, frame 426: the walker starts turning at 90 deg/s within one frame. Point-to-plane
+    from the prediction and from rest agree on the true step; the hybrid alignment lands nearer the (stale)
+    prediction with less support and must not win."""
+    import dataclasses
+
+    from mapper.config import Config, OdometryConfig
+    from mapper.odometry import RGBDOdometry
+    from mapper.sources.synthetic.building import Building
+    from mapper.sources.synthetic.source import SyntheticSource, parse_synthetic
+    from mapper.sources.synthetic.tour import tour_length
+
+    spec, seed = parse_synthetic("synthetic:11")
+    base = Config()
+    sim = dataclasses.replace(base.simulation, fps=15.0, views="tour")
+    sim = dataclasses.replace(sim, frames=tour_length(Building(spec), sim))
+    source = SyntheticSource(spec, dataclasses.replace(base, simulation=sim), seed, "synthetic:11")
+    odometry = RGBDOdometry(source.intrinsics, OdometryConfig())
+    errors = {}
+    for index in range(418, 431):
+        step = odometry.track(source[index])
+        if index > 418:
+            relative = np.linalg.inv(source.ground_truth_pose(index - 1)) @ source.ground_truth_pose(index)
+            errors[index] = np.linalg.norm((np.linalg.inv(relative) @ step.previous_from_current)[:3, 3])
+    assert max(errors[k] for k in range(426, 431)) < 0.02  # reached 0.4 mm; nearer-the-prediction: 98-155 mm

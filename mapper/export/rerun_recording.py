@@ -97,7 +97,6 @@ class RerunRecorder:
                     for k in range(LAYOUT_CLASSES)]
         rec.log("world/camera/image/layout", rr.AnnotationContext(classes), static=True)
         self._trajectory: list[np.ndarray] = []
-        self._keyframes = 0
 
     def _time(self, index: int, timestamp: float) -> None:
         self.rec.set_time("frame", sequence=int(index))
@@ -140,7 +139,6 @@ class RerunRecorder:
         self.rec.log("stats/walls_in_view", rr.Scalars(float(0 if observation is None else len(observation.walls))))
         self.rec.log("stats/walls_associated", rr.Scalars(float(walls_associated)))
         self.rec.log("stats/landmarks", rr.Scalars(float(landmarks)))
-        self._keyframes += 1
 
     def plan(self, plan, index: int | None = None, timestamp: float | None = None) -> None:
         """The floor plan so far: walls as quads from floor to top, and as line strips on the floor."""

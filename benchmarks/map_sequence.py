@@ -68,6 +68,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1,
                         help="play the recording this many times in a row (a tour that ends where it starts "
                              "becomes a long run with revisits: how the graph scales)")
+    parser.add_argument("--config", metavar="FILE", help="TOML overrides (e.g. [mapper.graph] settings)")
     parser.add_argument("--json", metavar="PATH")
     args = parser.parse_args()
 
@@ -79,7 +80,7 @@ def main() -> None:
     from mapper.sources.synthetic.source import SyntheticSource, parse_synthetic
     from mapper.sources.synthetic.writer import write_simulation
 
-    config = load_config(None)
+    config = load_config(args.config)
     config = dataclasses.replace(config, mapper=dataclasses.replace(config.mapper, parse_workers=args.workers))
     source_name = args.source
     if source_name is None:

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from mapper.export.drawing import room_labels
+from mapper.export.drawing import door_symbols, room_labels
 
 WALL_THICKNESS_M = 0.1
 
@@ -88,12 +88,10 @@ def write_mcap(result, path: str | Path) -> Path:
             for xa, ya, xb, yb in wall.segments:
                 for x, y in ((xa, ya), (xb, yb)):
                     lines.points.add(x=float(x), y=float(y), z=0.01)
-        for door in plan.doors:
-            half = door.width / 2.0
-            along = np.array([1.0, 0.0]) if door.axis == "x" else np.array([0.0, 1.0])
+        for door in door_symbols(plan):
             line = entity.lines.add(type=LinePrimitive.LINE_STRIP, thickness=0.03)
             line.color.CopyFrom(Color(r=0.17, g=0.48, b=0.85, a=1.0))
-            for point in (np.asarray(door.center) - half * along, np.asarray(door.center) + half * along):
+            for point in door.threshold:
                 line.points.add(x=float(point[0]), y=float(point[1]), z=0.01)
         labels = {label.room: label for label in room_labels(plan)}
         for room in plan.rooms:

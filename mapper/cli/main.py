@@ -17,6 +17,7 @@ SUBCOMMANDS = {
     "simulate": ("mapper.cli.simulate", "render a synthetic building into a TUM-format folder with ground truth"),
     "parse": ("mapper.cli.parse", "parse every frame with Taylor & Cowley's method: walls, intervals, 2.5D layout"),
     "map": ("mapper.cli.map", "fuse every keyframe's walls in a GTSAM factor graph into one floor plan"),
+    "batch": ("mapper.cli.batch", "map many sequences in parallel on Dask (local or remote cluster) with a summary table"),
     "export": ("mapper.cli.export", "draw a floorplan.json as SVG, DXF (CAD, metres) and PNG"),
     "eval": ("mapper.cli.eval", "score a map against ground truth: ATE, wall precision / recall / F1, room IoU"),
     "eval-frames": ("mapper.cli.eval_frames", "score parsed frames against synthetic ground truth (pixel accuracy, the paper's count)"),

@@ -195,7 +195,10 @@ class LayoutConfig:
     front_weight: float = 0.3
     """Weight of a pixel observed in front of the wall, 'occlusion' cost."""
     missing_weight: float = 0.5
-    """Weight of a pixel without depth, 'occlusion' cost."""
+    """Weight of a pixel without depth, 'occlusion' cost, where the wall would be out of the sensor's range."""
+    missing_in_range_weight: float = 1.0
+    """... and where the wall would lie within its reliable range, facing it: the sensor would have
+    measured the wall, so it is not there (an opening looked through into the distance)."""
     discontinuity_penalty: float = 0.03
     """Transition cost between neighbouring intervals whose walls do not meet (the paper's 0.03)."""
     meet_tolerance_m: float = 0.1

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from frame_parser.config import LayoutConfig
+from frame_parser.config import LayoutConfig, SensorConfig
 from frame_parser.frame import CameraIntrinsics
 from frame_parser.intervals import Intervals, pixel_rays, ray_angles
 from frame_parser.manhattan import ManhattanFrame
@@ -149,8 +149,14 @@ def interval_costs(theta: np.ndarray, inside: np.ndarray, penalty: np.ndarray, i
 
 
 def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndarray, band: float,
-                    config: LayoutConfig) -> np.ndarray:
-    """(n_w, N) how much each sampled pixel speaks against each wall (see ``LayoutConfig.cost``)."""
+                    config: LayoutConfig, measurable: np.ndarray | None = None) -> np.ndarray:
+    """(n_w, N) how much each sampled pixel speaks against each wall (see ``LayoutConfig.cost``).
+
+    ``measurable`` (n_w, N) bool marks where wall j, were it there, would lie
+    within the sensor's reliable range and face it steeply enough to return
+    depth; a pixel without depth there counts ``missing_in_range_weight``
+    instead of ``missing_weight`` against j.
+    """
     n_w = len(t)
     agree = best[None] == np.arange(n_w)[:, None]
     if config.cost == "paper":
@@ -162,8 +168,26 @@ def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndar
     has_depth = observed_disparity > 0
     in_front = observed_disparity[None] > predicted + band  # nearer than the wall: an occluder
     penalty = np.where(in_front, config.front_weight, 1.0)
-    penalty = np.where(has_depth[None], penalty, config.missing_weight)
+    missing = config.missing_weight
+    if measurable is not None:
+        missing = np.where(measurable, config.missing_in_range_weight, config.missing_weight)
+    penalty = np.where(has_depth[None], penalty, missing)
     return np.where(agree, 0.0, penalty)
+
+
+def measurable_walls(rays_m: np.ndarray, t: np.ndarray, walls: WallSet, sensor: SensorConfig) -> np.ndarray:
+    """(n_w, N) bool: wall j, met by ray n at depth ``t[j, n]``, would give the sensor a reading.
+
+    Within ``[min_range_m, max_range_m - dropout_ramp_m]`` (before dropouts
+    start) and at an incidence below ``grazing_angle_deg``: a missing reading
+    there is evidence that wall j is not where the ray meets it (an opening
+    the sensor looked through into the distance), not an accident of range.
+    """
+    near, far = sensor.min_range_m, sensor.max_range_m - sensor.dropout_ramp_m
+    norms = np.linalg.norm(rays_m, axis=1)
+    cos_grazing = np.cos(np.radians(sensor.grazing_angle_deg))
+    facing = np.stack([np.abs(rays_m[:, wall.axis]) / norms > cos_grazing for wall in walls.walls])
+    return (t >= near) & (t <= far) & facing
 
 
 def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig) -> np.ndarray:
@@ -215,15 +239,18 @@ def solve_chain(costs: np.ndarray, transitions: np.ndarray) -> tuple[np.ndarray,
 
 
 def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet, frame: ManhattanFrame,
-                   walls: WallSet, intervals: Intervals, config: LayoutConfig, disparity_noise: float) -> Layout:
+                   walls: WallSet, intervals: Intervals, config: LayoutConfig,
+                   sensor: SensorConfig | None = None) -> Layout:
     """Per-pixel best walls, interval costs and the optimal labelling (Sec. II-F).
 
-    ``disparity_noise`` is the sensor's disparity standard deviation, 1/m; a
-    pixel agrees with a wall within ``pixel_band_sigmas`` of it (never tighter
-    than the plane fitting's own band).
+    The sensor's disparity noise (``depth_noise_coeff_per_m``, 1/m) sets the
+    band within which a pixel agrees with a wall (``pixel_band_sigmas`` of it,
+    never tighter than the plane fitting's own band); its range and grazing
+    angle say where a missing reading speaks against a wall.
     """
+    sensor = sensor or SensorConfig()
     rotation = frame.camera_from_manhattan
-    band = max(config.pixel_band_sigmas * disparity_noise, planes.disparity_band)
+    band = max(config.pixel_band_sigmas * sensor.depth_noise_coeff_per_m, planes.disparity_band)
     stride = max(config.pixel_stride, 1)
     sampled_rays = pixel_rays(intrinsics, rotation, stride)
     sampled_depth = depth_m[::stride, ::stride]
@@ -240,7 +267,8 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     inside = np.isfinite(t) & (height >= 0.0) & (height <= ceiling)
     sampled_depth = sampled_depth.ravel().astype(np.float64)
     observed = np.where(sampled_depth > 0, 1.0 / np.where(sampled_depth > 0, sampled_depth, 1.0), 0.0)
-    penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config)
+    penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config,
+                              measurable_walls(sampled_rays, t, walls, sensor))
     # A wall is a legal label on an interval only if it is in front of the camera at both end points.
     ends = intervals.direction(intervals.edges_rad)  # (n_i + 1, 2)
     in_front = np.stack([wall.position_m / np.where(np.abs(ends[:, wall.axis]) > 1e-12, ends[:, wall.axis], 1e-12) > 0

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from frame_parser.config import ParserConfig, SensorConfig, from_mapping, load_toml, merge, to_toml
-from frame_parser.errors import ConfigError
+from frame_parser.errors import ConfigError, InputError
 from frame_parser.frame import CameraIntrinsics
 
 RESOLVED_CONFIG_NAME = "config.resolved.toml"
@@ -37,7 +37,9 @@ class CameraConfig:
     """Stored depth value per metre (PNG value / depth_scale = metres)."""
 
     def __post_init__(self) -> None:
-        self.intrinsics()  # raises InputError for an impossible camera
+        from mapper.sources.intrinsics import check_plausible
+
+        check_plausible(self.intrinsics(), "camera")  # raises InputError for an impossible camera
         if not self.depth_scale > 0:
             raise ConfigError(f"camera.depth_scale must be positive, got {self.depth_scale}")
 
@@ -54,6 +56,9 @@ class SourceConfig:
     """Colour and depth (and ground truth) pair when their stamps differ by less, s (TUM associate.py)."""
     default_fps: float = 30.0
     """Frame rate assumed for sources without timestamps (timestamp = index / fps), Hz."""
+    check_depth_scale: bool = True
+    """Refuse a recording whose first frames' median depth lies outside the sensor's range (the depth scale
+    is then almost always wrong, e.g. a TUM folder read as millimetres); false reads it as it is."""
 
 
 @dataclass(frozen=True)
@@ -306,7 +311,10 @@ def load_config(path: str | Path | None = None) -> Config:
 def write_resolved(config: Config, out_dir: str | Path) -> Path:
     """Write the resolved configuration as ``out_dir/config.resolved.toml``."""
     path = Path(out_dir) / RESOLVED_CONFIG_NAME
-    path.write_text("# resolved configuration of this run (defaults + overrides)\n" + to_toml(config))
+    try:
+        path.write_text("# resolved configuration of this run (defaults + overrides)\n" + to_toml(config))
+    except OSError as error:
+        raise InputError(f"{path}: cannot write ({error.strerror or error})") from None
     return path
 
 

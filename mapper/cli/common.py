@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -21,6 +22,11 @@ def prepare_out_dir(path: str | Path) -> Path:
         raise InputError(f"{path}: cannot create output folder ({error.strerror or error})") from None
     if not os.access(path, os.W_OK | os.X_OK):
         raise InputError(f"{path}: output folder is not writable")
+    try:  # os.access says yes to root on a read-only file system or a pseudo-file system: try
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as error:
+        raise InputError(f"{path}: output folder is not writable ({error.strerror or error})") from None
     return path
 
 

@@ -37,6 +37,10 @@ def run(args) -> int:
     if args.mcap_out and (Path(args.mcap_out).is_dir() or not Path(args.mcap_out).parent.exists()):
         raise InputError(f"{args.mcap_out}: cannot write an MCAP there (a folder, or its folder is missing)")
     config, source, out, total = start_run(args)
+    if args.poses == "gt" and source.has_ground_truth:
+        from mapper.sources.base import GroundTruthFrames
+
+        source = GroundTruthFrames(source)  # frames without a pose are skipped and counted, not guessed
     recorder = None
     if args.rerun or args.spawn or args.connect:
         from mapper.export.rerun_recording import RerunRecorder

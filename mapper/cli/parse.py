@@ -41,6 +41,7 @@ def run(args) -> int:
     summary = {"schema": "parse_summary/1", "source": str(source.path), "frames": len(frames),
                "parsed": sum(f["ok"] for f in frames), "failures": failures,
                "skipped": [{"index": s.index, "reason": s.reason} for s in source.skipped],
+               "source_notes": list(source.notes),
                "median_timings_ms": medians, "per_frame": frames}
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     print(f"parse: {summary['parsed']} of {len(frames)} frames parsed, {len(failures)} without a layout, "

@@ -43,6 +43,7 @@ def map_summary(result, source, poses: str, seconds: float) -> dict:
             "slip_corrections": dict(result.corrections),
             "parse_failures": [{"index": i, "reason": r} for i, r in result.parse_failures],
             "skipped": [{"index": s.index, "reason": s.reason} for s in source.skipped],
+            "source_notes": list(source.notes),
             "seconds": round(seconds, 2), "frames_per_s": round(len(result.frame_indices) / max(seconds, 1e-9), 2),
             "timings_ms": {k: stats(v) for k, v in result.timings_ms.items()},
             "keyframe_indices": result.keyframes}

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import abc
 import logging
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +25,17 @@ from mapper.sources.images import read_color, read_depth
 log = logging.getLogger("floorplan.sources")
 
 MIRROR_Y = np.diag([1.0, -1.0, 1.0, 1.0])
+
+PLAUSIBLE_FRAMES = 5
+"""Frames with depth readings :meth:`FrameSource.check_depth` looks at ..."""
+PLAUSIBLE_SEARCH = 20
+"""... among the first this many."""
+NEAR_FACTOR, FAR_FACTOR = 0.9, 1.5
+"""The plausible median depth: from NEAR_FACTOR x sensor.min_range_m to FAR_FACTOR x sensor.max_range_m."""
+COMMON_DEPTH_SCALES = (1000.0, 5000.0)
+"""Stored depth values per metre that recordings use (millimetres; TUM), tried when the scale looks wrong."""
+TYPICAL_DEPTH_M = 2.0
+"""Of several scales that fit, the one whose median is nearest this (log ratio) is suggested, m."""
 
 
 def frame_name(index: int) -> str:
@@ -131,6 +143,67 @@ class FrameSource(abc.ABC):
     def _load(self, index: int) -> RGBDFrame:
         """Read frame ``index`` (0 <= index < len); raise InputError if it cannot be read."""
 
+    def check_depth(self, config=None, frames: int = PLAUSIBLE_FRAMES, search: int = PLAUSIBLE_SEARCH) -> None:
+        """Raise :class:`InputError` when the first frames' depth is no scene an indoor RGB-D sensor measures.
+
+        The median of the depth readings (every 4th pixel of up to ``frames`` frames with any,
+        among the first ``search``) must lie within the sensor's range, from 0.9 x
+        ``sensor.min_range_m`` to 1.5 x ``sensor.max_range_m`` (0.45 to 6.75 m for a Kinect v1).
+        Outside it the depth scale is almost always wrong -- a TUM folder (5000 per metre) read as
+        millimetres is five times too deep -- and the message names the scale that fits. No reading
+        at all (every pixel 0) is an error too. ``sources.check_depth_scale = false`` turns it off.
+        """
+        from frame_parser.config import SensorConfig
+
+        sensor = config.sensor if config is not None else SensorConfig()
+        if self.depth_scale is None or (config is not None and not config.sources.check_depth_scale):
+            return
+        samples, looked = [], 0
+        for index in range(min(len(self), search)):
+            looked += 1
+            try:
+                depth = self._load(index).depth_m[::4, ::4]
+            except InputError:
+                continue
+            if np.any(depth > 0):
+                samples.append(depth[depth > 0])
+                if len(samples) >= frames:
+                    break
+        where = "its only frame" if looked == 1 else f"the first {looked} frames"
+        if not samples:
+            raise InputError(f"{self.path}: no depth reading in {where} (every depth pixel is 0): "
+                             "nothing in the sensor's range, or blank depth images")
+        median = float(np.median(np.concatenate(samples)))
+        low, high = NEAR_FACTOR * sensor.min_range_m, FAR_FACTOR * sensor.max_range_m
+        if low <= median <= high:
+            return
+        side = f"beyond the sensor's {sensor.max_range_m:g} m" if median > high else \
+            f"nearer than the sensor's {sensor.min_range_m:g} m"
+        message = (f"{self.path}: depth implausible for an indoor RGB-D sensor: median {median:.2f} m over "
+                   f"{len(samples)} frame{'s' if len(samples) > 1 else ''} at depth_scale {self.depth_scale:g} per "
+                   f"metre (from {self.intrinsics_origin}), {side}")
+        fits = [(abs(math.log(median * self.depth_scale / s / TYPICAL_DEPTH_M)), s) for s in COMMON_DEPTH_SCALES
+                if s != self.depth_scale and low <= median * self.depth_scale / s <= high]
+        if fits:
+            scale = min(fits)[1]
+            message += (f"; at {scale:g} per metre it would be {median * self.depth_scale / scale:.2f} m: "
+                        f"{self.depth_scale_setting(scale)}")
+        else:
+            message += (f"; no common depth scale ({' or '.join(f'{s:g}' for s in COMMON_DEPTH_SCALES)} per metre) "
+                        "makes it plausible: damaged depth images, or not depth")
+        raise InputError(message + " (sources.check_depth_scale = false reads it as it is)")
+
+    def depth_scale_setting(self, scale: float) -> str:
+        """How the user sets the depth scale to ``scale`` for this source (for messages)."""
+        origin = self.intrinsics_origin
+        if origin.startswith("--camera "):
+            return f'set "depth_scale": {scale:g} in {origin[len("--camera "):]}'
+        if origin.endswith("camera.json"):
+            return f'set "depth_scale": {scale:g} in {origin}'
+        if "[camera]" in origin:
+            return f"set depth_scale = {scale:g} in the config's [camera] section"
+        return f'give it a camera.json with "depth_scale": {scale:g}'
+
     def describe(self) -> dict:
         """What ``floorplan info`` reports."""
         k = self.intrinsics
@@ -180,24 +253,48 @@ class FileFrameSource(FrameSource):
             )
         return RGBDFrame(rgb, depth_m, k, float(self.timestamps[index]), index)
 
-    def check_readable(self) -> None:
-        """Read frames until one loads; raise if intrinsics mismatch or nothing loads.
+    def check_readable(self, config=None) -> None:
+        """Read frames until one loads, then check the depth is plausible (:meth:`check_depth`);
+        raise if intrinsics mismatch, nothing loads or the depth is implausible.
 
-        Called once when the source is opened, so that a wrong camera file is
-        one error up front rather than a skip on every frame.
+        Called once when the source is opened, so that a wrong camera file or depth scale is
+        one error up front rather than a skip, or a wrong plan, on every frame.
         """
         first_error = None
         for index in range(len(self)):
             try:
                 self._load(index)
-                return
+                break
             except IntrinsicsMismatch:
                 raise
             except InputError as error:
                 first_error = first_error or error
                 if index >= 20:
-                    break
-        raise InputError(f"{self.path}: no readable frame among the first {min(len(self), 21)} ({first_error})")
+                    raise InputError(f"{self.path}: no readable frame among the first 21 ({first_error})") from None
+        else:
+            raise InputError(f"{self.path}: no readable frame among the first {len(self)} ({first_error})")
+        self.check_depth(config)
+
+
+class GroundTruthFrames(FrameSource):
+    """The frames of a source that have a ground-truth pose; the others are skipped (warned and counted).
+
+    For mapping with ground-truth poses: a frame without one has no place in the map, and carrying
+    the last pose over it would put its walls in the wrong place.
+    """
+
+    def __init__(self, source: FrameSource) -> None:
+        super().__init__(source.path, source.intrinsics, source.intrinsics_origin, source.depth_scale,
+                         source.timestamps, source._ground_truth)
+        self.kind = source.kind
+        self.source = source
+        self.notes = source.notes
+        self.skipped = source.skipped
+
+    def _load(self, index: int) -> RGBDFrame:
+        if self.ground_truth_pose(index) is None:
+            raise InputError(f"no ground-truth pose for this frame (at {self.timestamps[index]:.6f} s)")
+        return self.source._load(index)
 
 
 class IntrinsicsMismatch(InputError):

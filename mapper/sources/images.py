@@ -2,11 +2,17 @@
 
 OpenCV decodes; before it, the raw bytes are checked for the end markers of
 PNG (``IEND``) and JPEG (``EOI``), because libjpeg silently returns a
-half-grey image for a truncated file.
+half-grey image for a truncated file. What OpenCV, libpng and libjpeg print
+on stderr while decoding is captured, never shown: a damaged file is one
+:class:`InputError` (libjpeg's "Corrupt JPEG data" included, which otherwise
+decodes to a silently wrong image), not a screenful of decoder warnings.
 """
 
 from __future__ import annotations
 
+import os
+import sys
+import tempfile
 from pathlib import Path
 
 import cv2
@@ -43,11 +49,65 @@ def _check_complete(path: Path, data: bytes, what: str) -> None:
             raise InputError(f"{path}: truncated JPEG ({what} image ends before its end marker)")
 
 
+_stderr_sink = None
+
+
+def decode_quietly(data: bytes, flags: int) -> tuple[np.ndarray | None, str]:
+    """``cv2.imdecode`` with whatever the decoders write to file descriptor 2 captured.
+
+    Returns
+    -------
+    image : ndarray or None
+        As ``cv2.imdecode``.
+    said : str
+        The decoders' messages ('' when they kept quiet).
+    """
+    global _stderr_sink
+    buffer = np.frombuffer(data, np.uint8)
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError, AttributeError):  # no usable stderr: nothing to protect
+        return cv2.imdecode(buffer, flags), ""
+    try:
+        if _stderr_sink is None:
+            _stderr_sink = tempfile.TemporaryFile()
+        _stderr_sink.seek(0)
+        _stderr_sink.truncate()
+        os.dup2(_stderr_sink.fileno(), 2)
+        try:
+            image = cv2.imdecode(buffer, flags)
+        finally:
+            os.dup2(saved, 2)
+        _stderr_sink.seek(0)
+        said = _stderr_sink.read(4096).decode("utf-8", "replace")
+    finally:
+        os.close(saved)
+    return image, said
+
+
+def _first_complaint(said: str) -> str:
+    """The decoder's first message, without OpenCV's '[ERROR:0@0.1] global file.cpp:296 func' prefix."""
+    lines = [line.strip() for line in said.splitlines() if line.strip()]
+    errors = [line for line in lines if "ERROR" in line] or lines
+    if not errors:
+        return ""
+    line = errors[0]
+    if line.startswith("[") and "]" in line:
+        words = line.split("]", 1)[1].split()
+        line = " ".join(words[3:]) if len(words) > 3 and words[0] == "global" else " ".join(words)
+    return line[:120]
+
+
 def _decode(path: Path, data: bytes, flags: int, what: str) -> np.ndarray:
     _check_complete(path, data, what)
-    image = cv2.imdecode(np.frombuffer(data, np.uint8), flags)
+    image, said = decode_quietly(data, flags)
+    complaint = _first_complaint(said)
     if image is None:
-        raise InputError(f"{path}: not a readable image (corrupt or unsupported {what} file)")
+        detail = f": {complaint}" if complaint else ""
+        raise InputError(f"{path}: not a readable image (corrupt or unsupported {what} file{detail})")
+    if "Corrupt JPEG data" in said:
+        raise InputError(f"{path}: corrupt JPEG ({what} image decodes with damage: {complaint})")
     return image
 
 

@@ -43,6 +43,33 @@ PUBLISHED = {"tum_fr1": TUM_FREIBURG1, "tum_fr2": TUM_FREIBURG2, "tum_fr3": TUM_
              "primesense": PRIMESENSE_DEFAULT}
 
 
+FIELD_OF_VIEW_DEG = (10.0, 150.0)
+"""Fields of view (horizontal and vertical) a pinhole RGB-D camera can have, degrees (Kinect v1: 57 x 43,
+RealSense D435 colour: 69 x 42, Azure Kinect wide: 120 x 120)."""
+MAX_ASPECT = 2.0
+"""Largest ratio of fx to fy (or fy to fx): square pixels give 1."""
+
+
+def check_plausible(intrinsics: CameraIntrinsics, where: str) -> None:
+    """Raise :class:`InputError` for intrinsics no RGB-D camera has (focal lengths not in pixels of this image).
+
+    The size and the principal point are checked by :class:`CameraIntrinsics` itself; this checks
+    the fields of view against :data:`FIELD_OF_VIEW_DEG` and the pixel aspect against :data:`MAX_ASPECT`.
+    """
+    k = intrinsics
+    horizontal = math.degrees(k.horizontal_fov_rad)
+    vertical = math.degrees(math.atan2(k.cy + 0.5, k.fy) + math.atan2(k.height - k.cy - 0.5, k.fy))
+    low, high = FIELD_OF_VIEW_DEG
+    if not (low <= horizontal <= high and low <= vertical <= high):
+        raise InputError(
+            f"{where}: intrinsics fx={k.fx:g}, fy={k.fy:g} give a {horizontal:.0f} x {vertical:.0f} degree field of "
+            f"view on the {k.width}x{k.height} image, outside {low:g}-{high:g} degrees: focal lengths not in pixels "
+            "of this image size?"
+        )
+    if not 1.0 / MAX_ASPECT <= k.fx / k.fy <= MAX_ASPECT:
+        raise InputError(f"{where}: intrinsics fx={k.fx:g} and fy={k.fy:g} differ by more than {MAX_ASPECT:g} times")
+
+
 @dataclass(frozen=True)
 class ResolvedCamera:
     """Intrinsics as the project uses them, and where they came from."""
@@ -95,6 +122,7 @@ def read_camera_json(path: str | Path, default_depth_scale: float | None = None)
         )
     except InputError as error:
         raise InputError(f"{path}: {error}") from None
+    check_plausible(intrinsics, str(path))
     return intrinsics, float(depth_scale), mirror_y
 
 

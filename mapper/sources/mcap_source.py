@@ -30,7 +30,8 @@ import numpy as np
 from frame_parser.errors import InputError
 from frame_parser.frame import CameraIntrinsics, RGBDFrame
 from mapper.sources.base import FrameSource
-from mapper.sources.intrinsics import PRIMESENSE_DEFAULT, read_camera_json
+from mapper.sources.images import decode_quietly
+from mapper.sources.intrinsics import PRIMESENSE_DEFAULT, check_plausible, read_camera_json
 
 IMAGE_SCHEMAS = {"sensor_msgs/msg/Image": "ros_raw", "sensor_msgs/msg/CompressedImage": "ros_compressed",
                  "foxglove.RawImage": "fox_raw", "foxglove.CompressedImage": "fox_compressed"}
@@ -106,7 +107,9 @@ class McapSource(FrameSource):
         path = Path(path)
         max_dt = config.sources.pair_max_dt_s if config is not None else 0.02
         try:
-            return cls(path, camera_file, getattr(config, "camera", None), rgb_topic, depth_topic, max_dt)
+            source = cls(path, camera_file, getattr(config, "camera", None), rgb_topic, depth_topic, max_dt)
+            source.check_depth(config)
+            return source
         except InputError:
             raise
         except Exception as error:  # mcap raises its own and struct/EOF errors for a damaged file
@@ -256,7 +259,13 @@ def _intrinsics(path: Path, topic: str, message) -> CameraIntrinsics:
     k = list(message.k) if hasattr(message, "k") else list(message.K)
     if len(k) != 9 or k[0] <= 0 or k[4] <= 0 or message.width <= 0 or message.height <= 0:
         raise InputError(f"{path}: {topic}: calibration without a usable camera matrix K (or size)")
-    return CameraIntrinsics(float(k[0]), float(k[4]), float(k[2]), float(k[5]), int(message.width), int(message.height))
+    try:
+        intrinsics = CameraIntrinsics(float(k[0]), float(k[4]), float(k[2]), float(k[5]), int(message.width),
+                                      int(message.height))
+    except InputError as error:
+        raise InputError(f"{path}: {topic}: {error}") from None
+    check_plausible(intrinsics, f"{path}: {topic}")
+    return intrinsics
 
 
 def _raw_array(message, dtype, channels: int) -> np.ndarray:
@@ -282,8 +291,8 @@ def _colour_image(style: str, message) -> np.ndarray:
             return np.ascontiguousarray(np.repeat(image[..., None], 3, axis=2))
         image = image[..., :3]
         return np.ascontiguousarray(image[..., ::-1] if encoding.startswith("bgr") else image)
-    decoded = cv2.imdecode(np.frombuffer(bytes(message.data), np.uint8), cv2.IMREAD_COLOR)
-    if decoded is None:
+    decoded, said = decode_quietly(bytes(message.data), cv2.IMREAD_COLOR)
+    if decoded is None or "Corrupt JPEG data" in said:
         raise InputError(f"compressed colour image ({message.format}) does not decode")
     return np.ascontiguousarray(decoded[..., ::-1])
 
@@ -299,7 +308,7 @@ def _depth_image(style: str, message) -> np.ndarray:
         data = bytes(message.data)
         if "compresseddepth" in message.format.lower():
             data = data[12:]  # compressed_depth_image_transport's 12-byte config header precedes the PNG
-        decoded = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+        decoded, _ = decode_quietly(data, cv2.IMREAD_UNCHANGED)
         if decoded is None or decoded.dtype != np.uint16 or decoded.ndim != 2:
             raise InputError(f"compressed depth ({message.format}) is not a 16-bit single-channel PNG")
         depth = decoded.astype(np.float32) / 1000.0

@@ -89,5 +89,5 @@ class RedwoodSource(FileFrameSource):
         notes.append(f"no timestamps in this layout: frame i is at i / {fps:g} s")
         source = cls(folder, [colour[s] for s in stems], [depth[s] for s in stems], camera, stamps, ground_truth)
         source.notes[:0] = notes
-        source.check_readable()
+        source.check_readable(config)
         return source

@@ -111,11 +111,14 @@ class TumSource(FileFrameSource):
         if (folder / "associations.txt").is_file():
             stamps, color_paths, depth_paths = _read_associations(folder)
             notes.append("paired by associations.txt")
+            listed = folder / "associations.txt"
         else:
             stamps, color_paths, depth_paths, unpaired = _associate_lists(folder, max_dt)
             if unpaired:
                 notes.append(f"{unpaired} colour or depth images had no partner within {max_dt} s and were left out")
                 log.warning("%s: %d colour or depth images had no partner within %s s", folder, unpaired, max_dt)
+            listed = folder / "rgb.txt"
+        stamps, color_paths, depth_paths = _in_time_order(listed, stamps, color_paths, depth_paths, notes)
         ground_truth = None
         gt_path = folder / "groundtruth.txt"
         if gt_path.is_file():
@@ -124,8 +127,31 @@ class TumSource(FileFrameSource):
                 notes.append(f"{missing} frames have no ground-truth pose within {max_dt} s")
         source = cls(folder, color_paths, depth_paths, camera, stamps, ground_truth)
         source.notes[:0] = notes
-        source.check_readable()
+        source.check_readable(config)
         return source
+
+
+def _in_time_order(listed: Path, stamps: np.ndarray, color_paths: list[Path], depth_paths: list[Path],
+                   notes: list[str]) -> tuple[np.ndarray, list[Path], list[Path]]:
+    """Frames sorted by timestamp; a frame whose stamp repeats an earlier one's is left out, with a note and a
+    warning (two frames at one instant make a motion of infinite speed)."""
+    out_of_order = int(np.sum(np.diff(stamps) < 0))
+    if out_of_order:
+        notes.append(f"{listed.name} lists frames out of time order ({out_of_order} steps back in time): "
+                     "read in time order")
+        log.warning("%s: %d steps back in time; frames are read in time order", listed, out_of_order)
+    order = np.argsort(stamps, kind="stable")
+    stamps = stamps[order]
+    keep = np.concatenate([[True], np.diff(stamps) > 0]) if len(stamps) else np.zeros(0, bool)
+    repeated = int((~keep).sum())
+    if repeated:
+        first = float(stamps[~keep][0])
+        notes.append(f"{repeated} frames share a timestamp with an earlier frame and were left out "
+                     f"(first at {first:.6f} s)")
+        log.warning("%s: %d frames share a timestamp with an earlier frame (first at %.6f s) and were left out",
+                    listed, repeated, first)
+    order = order[keep]
+    return stamps[keep], [color_paths[i] for i in order], [depth_paths[i] for i in order]
 
 
 def _read_associations(folder: Path) -> tuple[np.ndarray, list[Path], list[Path]]:

@@ -1,0 +1,525 @@
+"""Hostile inputs: every reader and command against a corpus of broken recordings (issue 6).
+
+Each row of :data:`CASES` builds one hostile input in a temporary folder, most of them from a
+small clean recording (a simulated walk through ``two_rooms``: 16 frames of 160 x 120, TUM
+layout with ``camera.json`` and ground truth), and runs one ``floorplan`` command on it in a
+subprocess, as a user would. Every row expects one of two outcomes:
+
+- ``Error``: exit code 2 and exactly one line on stderr, naming the file and the problem;
+- ``Skip``: the run finishes (exit code 0), the skip is logged on stderr, and counted in what the
+  command writes (``summary.json``, or the ``checked`` line of ``floorplan info --check``).
+
+Never a traceback, never a silently wrong map. Nothing here is committed data.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+SPECS = Path(__file__).resolve().parents[1] / "datasets" / "synthetic"
+W, H = 160, 120
+SMALL_CAMERA = {"width": W, "height": H, "fx": 131.25, "fy": 131.25, "cx": 79.5, "cy": 59.5}
+FRAMES = 16
+MIDDLE = 7  # the frame a per-frame corruption hits
+GT_GAP = 3  # frames MIDDLE, MIDDLE + 1, ... without a ground-truth pose
+
+
+# -- the clean recording every case starts from -------------------------------------------------
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory) -> Path:
+    """A simulated TUM folder of ``FRAMES`` frames at 160 x 120 (depth 5000 per metre)."""
+    import dataclasses
+
+    from mapper.config import CameraConfig, Config
+    from mapper.sources.synthetic.source import SyntheticSource, parse_synthetic
+    from mapper.sources.synthetic.writer import write_simulation
+
+    config = Config(camera=CameraConfig(**SMALL_CAMERA, depth_scale=5000.0))
+    config = dataclasses.replace(config, simulation=dataclasses.replace(config.simulation, frames=FRAMES))
+    spec, seed = parse_synthetic(str(SPECS / "two_rooms.toml"))
+    out = tmp_path_factory.mktemp("clean") / "rgbd_two_rooms"
+    write_simulation(SyntheticSource(spec, config, seed, str(SPECS / "two_rooms.toml")), out, workers=1)
+    shutil.rmtree(out / "gt")  # ground-truth labels: not what these tests read
+    return out
+
+
+def colour_files(seq: Path) -> list[Path]:
+    return [seq / line.split()[1] for line in (seq / "rgb.txt").read_text().splitlines() if not line.startswith("#")]
+
+
+def depth_files(seq: Path) -> list[Path]:
+    return [seq / line.split()[1] for line in (seq / "depth.txt").read_text().splitlines() if not line.startswith("#")]
+
+
+def stored_depth(path: Path) -> np.ndarray:
+    return cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+
+
+def set_camera(seq: Path, **changes) -> Path:
+    camera = json.loads((seq / "camera.json").read_text())
+    camera.update(changes)
+    (seq / "camera.json").write_text(json.dumps(camera))
+    return seq / "camera.json"
+
+
+def truncate(path: Path, keep: float = 0.5) -> Path:
+    data = path.read_bytes()
+    path.write_bytes(data[: int(len(data) * keep)])
+    return path
+
+
+def garble(path: Path) -> Path:
+    """Keep the format's signature and end marker, scramble what lies between."""
+    data = path.read_bytes()
+    body = bytes(np.random.default_rng(0).integers(0, 256, len(data) - 20, dtype=np.uint8))
+    path.write_bytes(data[:8] + body + data[-12:])
+    return path
+
+
+def to_jpeg(seq: Path) -> list[Path]:
+    """Re-encode every colour image as JPEG (and list those in rgb.txt)."""
+    lines, paths = [], []
+    for line in (seq / "rgb.txt").read_text().splitlines():
+        if line.startswith("#"):
+            continue
+        stamp, name = line.split()
+        jpeg = (seq / name).with_suffix(".jpg")
+        cv2.imwrite(str(jpeg), cv2.imread(str(seq / name)))
+        (seq / name).unlink()
+        lines.append(f"{stamp} {Path(name).with_suffix('.jpg').as_posix()}")
+        paths.append(jpeg)
+    (seq / "rgb.txt").write_text("\n".join(lines) + "\n")
+    return paths
+
+
+def write_config(tmp: Path, text: str) -> Path:
+    path = tmp / "hostile.toml"
+    path.write_text(text)
+    return path
+
+
+# -- builders: each makes one hostile input from a fresh copy `seq` of the clean recording ----------
+# A builder returns (the words that replace SOURCE on the command line, the path the error must name).
+
+def every_colour_truncated(seq, tmp):
+    for path in colour_files(seq):
+        truncate(path)
+    return [seq], colour_files(seq)[0]
+
+
+def every_depth_garbled(seq, tmp):
+    for path in depth_files(seq):
+        garble(path)
+    return [seq], depth_files(seq)[0]
+
+
+def every_jpeg_truncated(seq, tmp):
+    for path in to_jpeg(seq):
+        truncate(path)
+    return [seq], colour_files(seq)[0]
+
+
+def every_jpeg_garbled(seq, tmp):
+    for path in to_jpeg(seq):
+        garble(path)
+    return [seq], colour_files(seq)[0]
+
+
+def every_depth_zero_bytes(seq, tmp):
+    for path in depth_files(seq):
+        path.write_bytes(b"")
+    return [seq], depth_files(seq)[0]
+
+
+def every_depth_8_bit(seq, tmp):
+    for path in depth_files(seq):
+        cv2.imwrite(str(path), (stored_depth(path) // 256).astype(np.uint8))
+    return [seq], depth_files(seq)[0]
+
+
+def every_depth_other_size(seq, tmp):
+    for path in depth_files(seq):
+        cv2.imwrite(str(path), cv2.resize(stored_depth(path), (W // 2, H // 2), interpolation=cv2.INTER_NEAREST))
+    return [seq], depth_files(seq)[0]
+
+
+def every_depth_all_zero(seq, tmp):
+    for path in depth_files(seq):
+        cv2.imwrite(str(path), np.zeros((H, W), np.uint16))
+    return [seq], seq
+
+
+def every_depth_absurd(seq, tmp):
+    for path in depth_files(seq):  # 60 m everywhere (the PNG's largest values are 13 m at 5000 per metre)
+        cv2.imwrite(str(path), np.full((H, W), 60000, np.uint16))
+    set_camera(seq, depth_scale=1000.0)
+    return [seq], seq
+
+
+def tum_read_as_millimetres(seq, tmp):
+    set_camera(seq, depth_scale=1000.0)  # the folder stores 5000 per metre
+    return [seq], seq
+
+
+def tum_read_as_millimetres_by_config(seq, tmp):
+    (seq / "camera.json").unlink()  # then the config's [camera] section gives intrinsics and scale
+    config = write_config(tmp, "[camera]\n" + "".join(f"{k} = {v}\n" for k, v in SMALL_CAMERA.items())
+                          + "depth_scale = 1000.0\n")
+    return ["--config", config, seq], seq
+
+
+def millimetres_read_as_tum(seq, tmp):
+    for path in depth_files(seq):  # rewrite the depth as millimetres; camera.json still says 5000
+        cv2.imwrite(str(path), np.round(stored_depth(path).astype(np.float64) / 5.0).astype(np.uint16))
+    return [seq], seq
+
+
+def intrinsics_for_another_size(seq, tmp):
+    set_camera(seq, width=640, height=480, fx=525.0, fy=525.0, cx=319.5, cy=239.5)
+    return [seq], colour_files(seq)[0]
+
+
+def intrinsics_absurd_focal_length(seq, tmp):
+    return [seq], set_camera(seq, fx=2.0, fy=2.0)
+
+
+def intrinsics_principal_point_outside(seq, tmp):
+    return [seq], set_camera(seq, cx=500.0)
+
+
+def camera_json_garbage(seq, tmp):
+    (seq / "camera.json").write_bytes(bytes(range(256)))
+    return [seq], seq / "camera.json"
+
+
+def camera_json_wrong_type(seq, tmp):
+    return [seq], set_camera(seq, fx="fifty")
+
+
+def rgb_list_garbage(seq, tmp):
+    (seq / "rgb.txt").write_bytes(b"\x00\xff\xfe" * 50)
+    return [seq], seq / "rgb.txt"
+
+
+def groundtruth_garbage(seq, tmp):
+    (seq / "groundtruth.txt").write_bytes(b"\x89PNG\x00\xff" * 30)
+    return [seq], seq / "groundtruth.txt"
+
+
+def groundtruth_nan(seq, tmp):
+    lines = (seq / "groundtruth.txt").read_text().splitlines()
+    lines[3] = lines[3].split()[0] + " nan 0 0 0 0 0 1"
+    (seq / "groundtruth.txt").write_text("\n".join(lines) + "\n")
+    return [seq], seq / "groundtruth.txt"
+
+
+def unknown_config_key(seq, tmp):
+    config = write_config(tmp, "[sources]\npair_max_dt = 0.1\n")
+    return ["--config", config, seq], config
+
+
+def wrong_config_type(seq, tmp):
+    config = write_config(tmp, "[sensor]\nmax_range_m = \"far\"\n")
+    return ["--config", config, seq], config
+
+
+def config_not_toml(seq, tmp):
+    config = tmp / "hostile.toml"
+    config.write_bytes(b"\x00\x01[camera\xff")
+    return ["--config", config, seq], config
+
+
+def mcap_cut_mid_chunk(seq, tmp):
+    path = _mcap_of(seq, tmp)
+    truncate(path)
+    return [path], path
+
+
+def mcap_without_image_topics(seq, tmp):
+    from mcap_ros2.writer import Writer
+
+    from tests.test_mcap import CAMERA_INFO_DEF, header
+
+    path = tmp / "info_only.mcap"
+    with open(path, "wb") as handle:
+        writer = Writer(handle)
+        schema = writer.register_msgdef("sensor_msgs/msg/CameraInfo", CAMERA_INFO_DEF)
+        writer.write_message("/camera_info", schema, {"header": header(1.0), "height": H, "width": W,
+                                                     "k": [1.0] * 9}, 1, 1)
+        writer.finish()
+    return [path], path
+
+
+def mcap_zero_bytes(seq, tmp):
+    path = tmp / "empty.mcap"
+    path.write_bytes(b"")
+    return [path], path
+
+
+def _mcap_of(seq, tmp) -> Path:
+    from mapper.sources import open_source
+    from tests.test_mcap import write_ros2
+
+    source = open_source(seq)
+    path = tmp / "bag.mcap"
+    write_ros2(path, [source[i] for i in range(4)], source.intrinsics)
+    return path
+
+
+def out_is_a_file(seq, tmp):
+    (tmp / "out").write_text("precious")
+    return [seq], tmp / "out"
+
+
+def out_inside_a_file(seq, tmp):
+    (tmp / "out").write_text("precious")
+    return [seq], tmp / "out"
+
+
+def out_not_writable(seq, tmp):
+    return [seq], Path("/sys/kernel")  # exists, a folder, and not writable even by root
+
+
+# per-frame corruption in the middle of the sequence: a counted skip
+
+def one_colour_truncated(seq, tmp):
+    return [seq], truncate(colour_files(seq)[MIDDLE])
+
+
+def one_depth_zero_bytes(seq, tmp):
+    path = depth_files(seq)[MIDDLE]
+    path.write_bytes(b"")
+    return [seq], path
+
+
+def one_depth_8_bit(seq, tmp):
+    path = depth_files(seq)[MIDDLE]
+    cv2.imwrite(str(path), np.full((H, W), 40, np.uint8))
+    return [seq], path
+
+
+def one_depth_other_size(seq, tmp):
+    path = depth_files(seq)[MIDDLE]
+    cv2.imwrite(str(path), np.full((H // 2, W // 2), 10000, np.uint16))
+    return [seq], path
+
+
+def one_jpeg_truncated(seq, tmp):
+    return [seq], truncate(to_jpeg(seq)[MIDDLE])
+
+
+def one_depth_all_zero(seq, tmp):
+    path = depth_files(seq)[MIDDLE]
+    cv2.imwrite(str(path), np.zeros((H, W), np.uint16))
+    return [seq], path
+
+
+def one_depth_absurd(seq, tmp):
+    path = depth_files(seq)[MIDDLE]
+    cv2.imwrite(str(path), np.full((H, W), 65535, np.uint16))  # 13.1 m everywhere: beyond range
+    return [seq], path
+
+
+def one_colour_dark(seq, tmp):
+    path = colour_files(seq)[MIDDLE]
+    cv2.imwrite(str(path), np.zeros((H, W, 3), np.uint8))
+    return [seq], path
+
+
+def timestamps_shuffled(seq, tmp):
+    for name in ("rgb.txt", "depth.txt"):
+        lines = (seq / name).read_text().splitlines()
+        body = lines[1:]
+        np.random.default_rng(1).shuffle(body)
+        (seq / name).write_text("\n".join([lines[0], *body]) + "\n")
+    return [seq], seq
+
+
+def timestamps_duplicated(seq, tmp):
+    for name in ("rgb.txt", "depth.txt"):
+        lines = (seq / name).read_text().splitlines()
+        stamp = lines[1 + MIDDLE].split()[0]
+        lines[2 + MIDDLE] = f"{stamp} {lines[2 + MIDDLE].split()[1]}"  # frame MIDDLE + 1 shares MIDDLE's stamp
+        (seq / name).write_text("\n".join(lines) + "\n")
+    return [seq], seq
+
+
+def groundtruth_lines_missing(seq, tmp):
+    lines = (seq / "groundtruth.txt").read_text().splitlines()
+    del lines[1 + MIDDLE: 1 + MIDDLE + GT_GAP]  # the motion capture lost the camera for GT_GAP frames
+    (seq / "groundtruth.txt").write_text("\n".join(lines) + "\n")
+    return [seq], seq
+
+
+@dataclass(frozen=True)
+class Error:
+    """Exit code 2, one line on stderr naming the file, with these fragments."""
+
+    fragments: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Skip:
+    """Exit code 0; ``count`` frames reported under ``key`` (at least ``count`` unless ``exact``), the hostile
+    frame among them; ``log`` on stderr (when given)."""
+
+    key: str
+    count: int
+    log: str = ""
+    exact: bool = True
+
+
+def error(*fragments: str) -> Error:
+    return Error(fragments)
+
+
+INFO = ("info", "SOURCE")
+CHECK = ("info", "SOURCE", "--check")
+PARSE = ("parse", "SOURCE", "--out", "OUT", "--limit", "3")
+PARSE_ALL = ("parse", "SOURCE", "--out", "OUT")
+MAP = ("map", "SOURCE", "--out", "OUT", "--limit", "6")
+MAP_ALL = ("map", "SOURCE", "--out", "OUT")
+
+# id, command, builder, expected outcome
+CASES = [
+    ("colour PNG truncated, every frame", INFO, every_colour_truncated, error("no readable frame", "truncated PNG")),
+    ("colour PNG truncated, every frame", MAP, every_colour_truncated, error("no readable frame", "truncated PNG")),
+    ("depth PNG corrupt, every frame", PARSE, every_depth_garbled, error("no readable frame", "not a readable image")),
+    ("colour JPEG truncated, every frame", INFO, every_jpeg_truncated, error("truncated JPEG")),
+    ("colour JPEG corrupt, every frame", PARSE, every_jpeg_garbled, error("not a readable image")),
+    ("depth zero-byte files", INFO, every_depth_zero_bytes, error("zero-byte")),
+    ("depth zero-byte files", MAP, every_depth_zero_bytes, error("zero-byte")),
+    ("depth 8-bit", PARSE, every_depth_8_bit, error("depth is not 16-bit (got uint8)")),
+    ("depth another size than colour", INFO, every_depth_other_size, error("depth is 80x60 but colour")),
+    ("depth all zero, every frame", INFO, every_depth_all_zero, error("no depth reading")),
+    ("depth all zero, every frame", MAP, every_depth_all_zero, error("no depth reading")),
+    ("depth absurd (60 m), every frame", PARSE, every_depth_absurd, error("implausible", "60.00 m")),
+    ("TUM folder read as millimetres (camera.json)", INFO, tum_read_as_millimetres,
+     error("implausible", "at 5000 per metre", "camera.json")),
+    ("TUM folder read as millimetres (camera.json)", MAP, tum_read_as_millimetres,
+     error("implausible", "at 5000 per metre")),
+    ("TUM folder read as millimetres (config [camera])", PARSE, tum_read_as_millimetres_by_config,
+     error("implausible", "at 5000 per metre", "[camera]")),
+    ("millimetre folder read at 5000 per metre", INFO, millimetres_read_as_tum,
+     error("implausible", "at 1000 per metre")),
+    ("intrinsics for another image size", INFO, intrinsics_for_another_size, error("image is 160x120", "640x480")),
+    ("intrinsics with an absurd focal length", PARSE, intrinsics_absurd_focal_length, error("field of view")),
+    ("intrinsics with the principal point outside", INFO, intrinsics_principal_point_outside,
+     error("principal point", "lies outside")),
+    ("camera.json byte garbage", INFO, camera_json_garbage, error("not valid JSON")),
+    ("camera.json fx of the wrong type", INFO, camera_json_wrong_type, error("fx must be a finite number")),
+    ("rgb.txt byte garbage", INFO, rgb_list_garbage, error("rgb.txt")),
+    ("groundtruth.txt byte garbage", INFO, groundtruth_garbage, error("not a text file")),
+    ("groundtruth.txt pose with NaN", INFO, groundtruth_nan, error("not a valid pose")),
+    ("config with an unknown key", PARSE, unknown_config_key, error("unknown key 'sources.pair_max_dt'")),
+    ("config with an unknown key", MAP, unknown_config_key, error("unknown key 'sources.pair_max_dt'")),
+    ("config with a wrong type", INFO, wrong_config_type, error("sensor.max_range_m: expected a number")),
+    ("config not TOML", PARSE, config_not_toml, error("hostile.toml")),
+    ("MCAP cut mid-chunk", INFO, mcap_cut_mid_chunk, error("truncated or corrupt MCAP")),
+    ("MCAP cut mid-chunk", MAP, mcap_cut_mid_chunk, error("truncated or corrupt MCAP")),
+    ("MCAP without image topics", PARSE, mcap_without_image_topics, error("no image topics")),
+    ("MCAP zero bytes", INFO, mcap_zero_bytes, error("MCAP")),
+    ("output folder is a file", PARSE, out_is_a_file, error("output path exists and is not a folder")),
+    ("output folder is a file", MAP, out_is_a_file, error("output path exists and is not a folder")),
+    ("output folder inside a file", ("parse", "SOURCE", "--out", "OUT/sub"), out_inside_a_file,
+     error("cannot create output folder")),
+    ("output folder not writable", ("parse", "SOURCE", "--out", "/sys/kernel"), out_not_writable,
+     error("not writable")),
+    ("output folder not writable", ("map", "SOURCE", "--out", "/sys/kernel"), out_not_writable,
+     error("not writable")),
+    # one bad frame in the middle of the sequence: skipped, logged, counted
+    ("one colour PNG truncated", CHECK, one_colour_truncated, Skip("checked", 1, "truncated PNG")),
+    ("one colour PNG truncated", PARSE_ALL, one_colour_truncated, Skip("skipped", 1, "truncated PNG")),
+    ("one colour PNG truncated", MAP_ALL, one_colour_truncated, Skip("skipped", 1, "truncated PNG")),
+    ("one colour JPEG truncated", CHECK, one_jpeg_truncated, Skip("checked", 1, "truncated JPEG")),
+    ("one depth zero-byte file", PARSE_ALL, one_depth_zero_bytes, Skip("skipped", 1, "zero-byte")),
+    ("one depth 8-bit", CHECK, one_depth_8_bit, Skip("checked", 1, "not 16-bit")),
+    ("one depth another size", MAP_ALL, one_depth_other_size, Skip("skipped", 1, "depth is 80x60")),
+    ("one depth all zero", PARSE_ALL, one_depth_all_zero, Skip("failures", 1, exact=False)),
+    ("one depth all zero", MAP_ALL, one_depth_all_zero, Skip("lost_frames", 1, exact=False)),
+    ("one depth absurd (13 m)", PARSE_ALL, one_depth_absurd, Skip("failures", 1, exact=False)),
+    ("one colour fully dark", MAP_ALL, one_colour_dark, Skip("skipped", 0)),
+    ("timestamps out of order", PARSE_ALL, timestamps_shuffled, Skip("skipped", 0)),
+    ("timestamps duplicated", PARSE_ALL, timestamps_duplicated,
+     Skip("source_notes", 1, "share a timestamp", exact=False)),
+    ("timestamps duplicated", MAP_ALL, timestamps_duplicated, Skip("source_notes", 1, "share a timestamp", exact=False)),
+    ("ground-truth lines missing", ("map", "SOURCE", "--out", "OUT", "--poses", "gt"), groundtruth_lines_missing,
+     Skip("skipped", GT_GAP, "no ground-truth pose")),
+    ("ground-truth lines missing", INFO, groundtruth_lines_missing, Skip("notes", GT_GAP)),
+]
+
+
+def floorplan(*args):
+    """The command in its own process, as a user runs it."""
+    return subprocess.run([sys.executable, "-m", "mapper.cli.main", *map(str, args)], capture_output=True,
+                          text=True, timeout=300)
+
+
+def floorplan_here(capfd, *args):
+    """The command in this process (no interpreter start-up: the error rows are many); stdout and stderr
+    captured at the file descriptors, so what OpenCV or libjpeg would print there is seen too."""
+    from mapper.cli.main import main
+
+    capfd.readouterr()
+    code = main([str(a) for a in args])
+    out, err = capfd.readouterr()
+    return subprocess.CompletedProcess(args, code, out, err)
+
+
+@pytest.mark.parametrize("command, build, expected",
+                         [pytest.param(c, b, e, id=f"{i}: {c[0]}{' --check' if '--check' in c else ''}")
+                          for i, c, b, e in CASES])
+def test_hostile_input(clean, tmp_path, capfd, command, build, expected):
+    seq = tmp_path / clean.name
+    shutil.copytree(clean, seq)
+    source_words, named = build(seq, tmp_path)
+    args = []
+    for word in command:
+        if word == "SOURCE":
+            args += source_words
+        else:
+            args.append(word.replace("OUT", str(tmp_path / "out")))
+    # errors in this process; runs that finish (and log their skips) in their own, logging as a user sees it
+    result = floorplan_here(capfd, *args) if isinstance(expected, Error) else floorplan(*args)
+    assert "Traceback" not in result.stderr, result.stderr
+    if isinstance(expected, Error):
+        lines = result.stderr.strip().splitlines()
+        assert result.returncode == 2, result.stderr
+        assert len(lines) == 1, result.stderr
+        assert lines[0].startswith(f"floorplan {command[0]}: error: ")
+        assert Path(named).name in lines[0], (named, lines[0])
+        for fragment in expected.fragments:
+            assert fragment in lines[0], (fragment, lines[0])
+        if command[0] in ("parse", "map") and "--out" in command and Path(named) == tmp_path / "out":
+            assert (tmp_path / "out").read_text() == "precious"  # nothing lost
+        return
+    assert result.returncode == 0, result.stderr
+    if expected.log:
+        assert expected.log in result.stderr and "WARNING" in result.stderr, result.stderr
+    if command[0] == "info" and expected.key == "checked":
+        assert f"{expected.count} skipped" in result.stdout, result.stdout
+        return
+    if command[0] == "info":
+        assert f"{expected.count} frames have no ground-truth pose" in result.stdout, result.stdout
+        return
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    counted = summary[expected.key]
+    number = counted if isinstance(counted, int) else len(counted)
+    assert number == expected.count if expected.exact else number >= expected.count, counted
+    if expected.key in ("skipped", "failures") and expected.count:
+        reasons = [entry["reason"] for entry in counted if entry["index"] == MIDDLE]
+        assert reasons and all(reasons), counted
+    if command[0] == "map" and "gt" not in command:  # (with a gap in the poses, too little is left for a wall)
+        plan = json.loads((tmp_path / "out" / "floorplan.json").read_text())
+        assert plan["walls"], "a map of the readable frames has walls"

@@ -30,6 +30,7 @@ SPECS = Path(__file__).resolve().parents[1] / "datasets" / "synthetic"
 W, H = 160, 120
 SMALL_CAMERA = {"width": W, "height": H, "fx": 131.25, "fy": 131.25, "cx": 79.5, "cy": 59.5}
 FRAMES = 16
+MAPPED = "mapped"  # the clean recording's map, a folder inside it (the TUM reader ignores it)
 MIDDLE = 7  # the frame a per-frame corruption hits
 GT_GAP = 3  # frames MIDDLE, MIDDLE + 1, ... without a ground-truth pose
 
@@ -51,6 +52,8 @@ def clean(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("clean") / "rgbd_two_rooms"
     write_simulation(SyntheticSource(spec, config, seed, str(SPECS / "two_rooms.toml")), out, workers=1)
     shutil.rmtree(out / "gt")  # ground-truth labels: not what these tests read
+    mapped = floorplan("map", out, "--out", out / MAPPED)  # for eval and export to read
+    assert mapped.returncode == 0, mapped.stderr
     return out
 
 
@@ -362,6 +365,55 @@ def groundtruth_lines_missing(seq, tmp):
     return [seq], seq
 
 
+# floorplan eval and export, on a copy of the clean recording's map in seq / MAPPED
+
+def trajectory_garbage(seq, tmp):
+    (seq / MAPPED / "trajectory.txt").write_bytes(bytes(range(256)) * 4)
+    return [seq / MAPPED, seq], seq / MAPPED / "trajectory.txt"
+
+
+def trajectory_nan(seq, tmp):
+    path = seq / MAPPED / "trajectory.txt"
+    lines = path.read_text().splitlines()
+    lines[-1] = lines[-1].split()[0] + " 0 0 nan 0 0 0 1"
+    path.write_text("\n".join(lines) + "\n")
+    return [seq / MAPPED, seq], path
+
+
+def trajectory_of_another_time(seq, tmp):
+    path = seq / MAPPED / "trajectory.txt"
+    lines = [line.split() for line in path.read_text().splitlines() if not line.startswith("#")]
+    path.write_text("".join(f"{float(f[0]) + 1000.0:.6f} {' '.join(f[1:])}\n" for f in lines))
+    return [seq / MAPPED, seq], path
+
+
+def ground_truth_absent(seq, tmp):
+    (seq / "groundtruth.txt").unlink()
+    return [seq / MAPPED, seq], seq
+
+
+def plan_garbage(seq, tmp):
+    (seq / MAPPED / "floorplan.json").write_bytes(b"\x00\xff{" * 40)
+    return [seq / MAPPED / "floorplan.json"], seq / MAPPED / "floorplan.json"
+
+
+def plan_zero_bytes(seq, tmp):
+    (seq / MAPPED / "floorplan.json").write_bytes(b"")
+    return [seq / MAPPED / "floorplan.json"], seq / MAPPED / "floorplan.json"
+
+
+def plan_wrong_type(seq, tmp):
+    path = seq / MAPPED / "floorplan.json"
+    plan = json.loads(path.read_text())
+    plan["walls"] = [{**plan["walls"][0], "offset": "north"}] if plan["walls"] else [{"id": "x"}]
+    path.write_text(json.dumps(plan))
+    return [path], path
+
+
+def plan_fine(seq, tmp):
+    return [seq / MAPPED / "floorplan.json"], Path("/sys/kernel")
+
+
 @dataclass(frozen=True)
 class Error:
     """Exit code 2, one line on stderr naming the file, with these fragments."""
@@ -438,6 +490,20 @@ CASES = [
      error("not writable")),
     ("output folder not writable", ("map", "SOURCE", "--out", "/sys/kernel"), out_not_writable,
      error("not writable")),
+    ("trajectory.txt byte garbage", ("eval", "SOURCE"), trajectory_garbage, error("trajectory.txt")),
+    ("trajectory.txt pose with NaN", ("eval", "SOURCE"), trajectory_nan, error("not a valid pose")),
+    ("trajectory.txt of another time", ("eval", "SOURCE"), trajectory_of_another_time, error("trajectory.txt")),
+    ("ground truth absent", ("eval", "SOURCE"), ground_truth_absent, error("no ground-truth poses")),
+    ("floorplan.json byte garbage", ("export", "SOURCE", "--svg", "OUT.svg"), plan_garbage, error("floorplan.json")),
+    ("floorplan.json zero bytes", ("export", "SOURCE", "--dxf", "OUT.dxf"), plan_zero_bytes, error("not JSON")),
+    ("floorplan.json a wall of the wrong type", ("export", "SOURCE", "--svg", "OUT.svg"), plan_wrong_type,
+     error("walls[0]")),
+    ("export into a folder not writable", ("export", "SOURCE", "--svg", "/sys/kernel/plan.svg"), plan_fine,
+     error("not writable")),
+    ("export into a folder not writable", ("export", "SOURCE", "--dxf", "/sys/kernel/plan.dxf"), plan_fine,
+     error("not writable")),
+    ("export into a folder not writable", ("export", "SOURCE", "--png", "/sys/kernel/plan.png"), plan_fine,
+     error("not writable")),
     # one bad frame in the middle of the sequence: skipped, logged, counted
     ("one colour PNG truncated", CHECK, one_colour_truncated, Skip("checked", 1, "truncated PNG")),
     ("one colour PNG truncated", PARSE_ALL, one_colour_truncated, Skip("skipped", 1, "truncated PNG")),
@@ -469,10 +535,18 @@ def floorplan(*args):
 def floorplan_here(capfd, *args):
     """The command in this process (no interpreter start-up: the error rows are many); stdout and stderr
     captured at the file descriptors, so what OpenCV or libjpeg would print there is seen too."""
+    import logging
+
     from mapper.cli.main import main
 
+    root = logging.getLogger()
+    handlers, level = list(root.handlers), root.level
     capfd.readouterr()
-    code = main([str(a) for a in args])
+    try:
+        code = main([str(a) for a in args])
+    finally:  # main's logging.basicConfig may bind a handler to this test's captured stderr: undo it
+        root.handlers[:] = handlers
+        root.setLevel(level)
     out, err = capfd.readouterr()
     return subprocess.CompletedProcess(args, code, out, err)
 
@@ -523,3 +597,117 @@ def test_hostile_input(clean, tmp_path, capfd, command, build, expected):
     if command[0] == "map" and "gt" not in command:  # (with a gap in the poses, too little is left for a wall)
         plan = json.loads((tmp_path / "out" / "floorplan.json").read_text())
         assert plan["walls"], "a map of the readable frames has walls"
+
+
+# -- scenes the parser cannot lay out: a result with a reason, never a crash, never a made-up map ------
+
+@pytest.fixture(scope="module")
+def renderer():
+    from frame_parser import CameraIntrinsics
+    from frame_parser.config import SensorConfig
+    from mapper.sources.synthetic.building import Building
+    from mapper.sources.synthetic.render import Renderer
+    from mapper.sources.synthetic.spec import load_building_spec
+
+    k = SMALL_CAMERA
+    intrinsics = CameraIntrinsics(k["fx"], k["fy"], k["cx"], k["cy"], k["width"], k["height"])
+    return Renderer(Building(load_building_spec(SPECS / "two_rooms.toml")), intrinsics, SensorConfig())
+
+
+def view(renderer, position, yaw_deg, pitch_deg, seed=0):
+    from mapper.sources.synthetic.tour import camera_pose
+
+    pose = camera_pose(np.array(position, float), math.radians(yaw_deg), math.radians(pitch_deg), 0.0)
+    rendered = renderer.render(pose, np.random.default_rng(seed))
+    return rendered.rgb, rendered.depth_m
+
+
+ROOM_VIEW = ((0.6, 3.0, 1.45), -40.0, -15.0)  # room_a from its north-west corner: floor and two walls
+SCENES = {  # name: (rendered view, how to spoil it)
+    "facing the floor": (((2.0, 1.7, 1.45), 0.0, -89.0), None),
+    "facing the ceiling": (((2.0, 1.7, 1.45), 0.0, 89.0), None),
+    "facing one wall": (((3.2, 2.8, 1.45), 0.0, 0.0), None),
+    "nothing in range (no reading)": (ROOM_VIEW, lambda rgb, d: (rgb, np.zeros_like(d))),
+    "nothing in range (all beyond 20 m)": (ROOM_VIEW, lambda rgb, d: (rgb, d * 10.0)),
+    "textureless": (ROOM_VIEW, lambda rgb, d: (np.full_like(rgb, 128), d)),
+    "fully dark": (ROOM_VIEW, lambda rgb, d: (np.zeros_like(rgb), d)),
+    "dark, nothing in range": (ROOM_VIEW, lambda rgb, d: (np.zeros_like(rgb), np.zeros_like(d))),
+}
+NO_LAYOUT = {"facing the floor", "facing the ceiling", "facing one wall", "nothing in range (no reading)",
+             "nothing in range (all beyond 20 m)", "dark, nothing in range"}
+
+
+def scene(renderer, name, seed=0):
+    (position, yaw, pitch), spoil = SCENES[name]
+    rgb, depth = view(renderer, position, yaw, pitch, seed)
+    return spoil(rgb, depth) if spoil else (rgb, depth)
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_parse_frame_on_a_scene_without_a_room_gives_a_reason(renderer, name):
+    from frame_parser import RGBDFrame
+    from frame_parser.pipeline import parse_frame
+
+    rgb, depth = scene(renderer, name)
+    parse = parse_frame(RGBDFrame(rgb, depth.astype(np.float32), renderer.intrinsics))
+    if name in NO_LAYOUT:
+        assert not parse.ok and parse.reason, parse.reason
+        assert parse.walls is None or not parse.walls.observed
+        assert not parse.layout_labels.any() and not parse.layout_depth_m.any()  # no made-up layout
+    else:  # the depth alone carries the room: a layout with walls
+        assert parse.ok and parse.walls.observed, parse.reason
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("facing the floor", "no floor"),  # (the floor is the only plane: nothing lies above it to tell it is one)
+    ("facing the ceiling", "no floor"),
+    ("facing one wall", "no floor"),
+    ("textureless", ""),
+    ("nothing in range (no reading)", "error: no depth reading in its only frame"),
+    ("nothing in range (all beyond 20 m)", "error: depth implausible"),
+])
+def test_parse_of_one_pair_writes_the_reason_or_says_why_not(renderer, tmp_path, capfd, name, expected):
+    from mapper.sources.images import write_color, write_depth
+
+    rgb, depth = scene(renderer, name)
+    write_color(tmp_path / "c.png", rgb)
+    write_depth(tmp_path / "d.png", depth, 1000.0)
+    (tmp_path / "camera.json").write_text(json.dumps({**SMALL_CAMERA, "depth_scale": 1000.0}))
+    result = floorplan_here(capfd, "parse", "--rgb", tmp_path / "c.png", "--depth", tmp_path / "d.png",
+                            "--camera", tmp_path / "camera.json", "--out", tmp_path / "out")
+    if expected.startswith("error: "):
+        assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
+        assert expected[len("error: "):] in result.stderr and "d.png" in result.stderr
+        return
+    assert result.returncode == 0 and not result.stderr, result.stderr
+    parse = json.loads((tmp_path / "out" / "frames" / "000000" / "parse.json").read_text())
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    if expected:
+        assert not parse["ok"] and expected in parse["reason"] and not parse["walls"]
+        assert summary["failures"] == [{"index": 0, "reason": parse["reason"]}]
+    else:
+        assert parse["ok"] and parse["walls"] and summary["parsed"] == 1
+
+
+@pytest.mark.parametrize("name", ["facing the floor", "facing one wall"])
+def test_map_of_a_sequence_that_never_sees_a_room_is_one_error_not_an_empty_plan(renderer, tmp_path, capfd, name):
+    from mapper.sources.images import write_color, write_depth
+
+    seq = tmp_path / "seq"
+    rgb_lines, depth_lines = [], []
+    for i in range(6):
+        rgb, depth = scene(renderer, name, seed=i)
+        t = f"{i / 30:.6f}"
+        (seq / "rgb").mkdir(parents=True, exist_ok=True)
+        (seq / "depth").mkdir(exist_ok=True)
+        write_color(seq / "rgb" / f"{t}.png", rgb)
+        write_depth(seq / "depth" / f"{t}.png", depth, 5000.0)
+        rgb_lines.append(f"{t} rgb/{t}.png")
+        depth_lines.append(f"{t} depth/{t}.png")
+    (seq / "rgb.txt").write_text("\n".join(rgb_lines) + "\n")
+    (seq / "depth.txt").write_text("\n".join(depth_lines) + "\n")
+    (seq / "camera.json").write_text(json.dumps({**SMALL_CAMERA, "depth_scale": 5000.0}))
+    result = floorplan_here(capfd, "map", seq, "--out", tmp_path / "out")
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert "no frame had a recoverable floor; nothing to map" in result.stderr and str(seq) in result.stderr
+    assert not (tmp_path / "out" / "floorplan.json").exists()

@@ -77,10 +77,10 @@ def load(args):
 class Progress:
     """A one-line progress report on stderr when it is a terminal; silent otherwise."""
 
-    def __init__(self, label: str, stream=sys.stderr) -> None:
+    def __init__(self, label: str, stream=None) -> None:
         self.label = label
-        self.stream = stream
-        self.enabled = stream.isatty()
+        self.stream = sys.stderr if stream is None else stream  # the stderr of now, not of import time
+        self.enabled = self.stream.isatty()
         self.start = time.perf_counter()
 
     def __call__(self, done: int, total: int) -> None:

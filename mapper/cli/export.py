@@ -33,17 +33,18 @@ def run(args) -> int:
     title = f"floor plan: {args.plan}"
     svg = render_svg(plan, title=title)
     written = []
-    try:
-        if args.svg:
-            Path(args.svg).write_text(svg, encoding="utf-8")
-            written.append(args.svg)
-        if args.dxf:
-            write_dxf(plan, args.dxf)
-            written.append(args.dxf)
-        if args.png:
-            svg_to_png(svg, args.png, args.png_width)
-            written.append(args.png)
-    except PermissionError as error:
-        raise InputError(f"{error.filename}: not writable") from None
+    writers = ((args.svg, lambda path: Path(path).write_text(svg, encoding="utf-8")),
+               (args.dxf, lambda path: write_dxf(plan, path)),
+               (args.png, lambda path: svg_to_png(svg, path, args.png_width)))
+    for target, write in writers:
+        if not target:
+            continue
+        try:
+            write(target)
+        except OSError as error:  # permission, a full disk, cairo's CAIRO_STATUS_WRITE_ERROR
+            reason = "not writable" if isinstance(error, PermissionError) or "WRITE_ERROR" in str(error) else \
+                f"cannot write ({error.strerror or error})"
+            raise InputError(f"{target}: {reason}") from None
+        written.append(target)
     print(f"export: {len(plan.walls)} walls, {len(plan.doors)} doors, {len(plan.rooms)} rooms -> {', '.join(written)}")
     return 0

@@ -143,7 +143,8 @@ class FrameSource(abc.ABC):
     def _load(self, index: int) -> RGBDFrame:
         """Read frame ``index`` (0 <= index < len); raise InputError if it cannot be read."""
 
-    def check_depth(self, config=None, frames: int = PLAUSIBLE_FRAMES, search: int = PLAUSIBLE_SEARCH) -> None:
+    def check_depth(self, config=None, frames: int = PLAUSIBLE_FRAMES, search: int = PLAUSIBLE_SEARCH,
+                    name: str | Path | None = None) -> None:
         """Raise :class:`InputError` when the first frames' depth is no scene an indoor RGB-D sensor measures.
 
         The median of the depth readings (every 4th pixel of up to ``frames`` frames with any,
@@ -152,6 +153,7 @@ class FrameSource(abc.ABC):
         Outside it the depth scale is almost always wrong -- a TUM folder (5000 per metre) read as
         millimetres is five times too deep -- and the message names the scale that fits. No reading
         at all (every pixel 0) is an error too. ``sources.check_depth_scale = false`` turns it off.
+        ``name`` is what the message names (default: the source's path).
         """
         from frame_parser.config import SensorConfig
 
@@ -170,8 +172,9 @@ class FrameSource(abc.ABC):
                 if len(samples) >= frames:
                     break
         where = "its only frame" if looked == 1 else f"the first {looked} frames"
+        name = self.path if name is None else name
         if not samples:
-            raise InputError(f"{self.path}: no depth reading in {where} (every depth pixel is 0): "
+            raise InputError(f"{name}: no depth reading in {where} (every depth pixel is 0): "
                              "nothing in the sensor's range, or blank depth images")
         median = float(np.median(np.concatenate(samples)))
         low, high = NEAR_FACTOR * sensor.min_range_m, FAR_FACTOR * sensor.max_range_m
@@ -179,7 +182,7 @@ class FrameSource(abc.ABC):
             return
         side = f"beyond the sensor's {sensor.max_range_m:g} m" if median > high else \
             f"nearer than the sensor's {sensor.min_range_m:g} m"
-        message = (f"{self.path}: depth implausible for an indoor RGB-D sensor: median {median:.2f} m over "
+        message = (f"{name}: depth implausible for an indoor RGB-D sensor: median {median:.2f} m over "
                    f"{len(samples)} frame{'s' if len(samples) > 1 else ''} at depth_scale {self.depth_scale:g} per "
                    f"metre (from {self.intrinsics_origin}), {side}")
         fits = [(abs(math.log(median * self.depth_scale / s / TYPICAL_DEPTH_M)), s) for s in COMMON_DEPTH_SCALES

@@ -26,5 +26,5 @@ class PairSource(FileFrameSource):
         camera = resolve_camera(None, camera_file, getattr(config, "camera", None), PRIMESENSE_DEFAULT)
         source = cls(rgb_path, [rgb_path], [depth_path], camera, np.zeros(1))
         source._load(0)  # a single pair has nothing to skip to: any problem is an error now
-        source.check_depth(config)
+        source.check_depth(config, name=depth_path)
         return source

@@ -116,8 +116,9 @@ def sequence_names(sources: list[str]) -> list[str]:
         seen.add(key)
 
     def parts(source: str) -> list[str]:
-        path = Path(source.rstrip("/\\") or source)
-        items = [p for p in (path.parts if not source.startswith("synthetic:") else [source]) if p not in ("/", "..", ".")]
+        if source.startswith("synthetic:"):
+            return [source.replace(":", "_")]
+        items = [p for p in Path(source.rstrip("/\\") or source).parts if p not in ("/", "..", ".")]
         if items and Path(items[-1]).suffix.lower() in (".mcap", ".toml"):
             items[-1] = Path(items[-1]).stem
         return [re.sub(r"[^A-Za-z0-9._-]+", "_", p).strip("._") or "sequence" for p in items] or ["sequence"]
@@ -136,7 +137,7 @@ def sequence_names(sources: list[str]) -> list[str]:
             break
     counts: dict[str, int] = {}
     unique = []
-    for name in names:  # paths that differ only in spelling (a/./b, a//b): number them
+    for name in names:  # alike but for their root (/data/s and data/s): numbered
         counts[name] = counts.get(name, 0) + 1
         unique.append(name if counts[name] == 1 else f"{name}-{counts[name]}")
     return unique
@@ -238,13 +239,16 @@ def map_batch(sources: list[str], out_dir: str | Path, config: Config, client, *
         raise InputError("no SOURCE given")
     sources = [str(s) for s in sources]
     names = sequence_names(sources)
-    out = prepare_out_dir(out_dir)
+    # Absolute paths: a remote worker's working folder is not ours (on a shared file system the paths agree).
+    out = prepare_out_dir(out_dir).absolute()
+    tasks = [s if s.startswith("synthetic:") else str(Path(s).absolute()) for s in sources]
+    camera = str(Path(camera).absolute()) if camera is not None else None
     started = time.perf_counter()
     workers = len(client.scheduler_info().get("workers", {}))
     futures = {}
-    for source, name in zip(sources, names):
+    for source, task, name in zip(sources, tasks, names):
         # pure=False: a source mapped again (a fixed recording, same path) must run again, not hit a cache.
-        future = client.submit(_task, source, str(out / name), config, camera, poses, every, limit,
+        future = client.submit(_task, task, str(out / name), config, camera, poses, every, limit,
                                key=f"floorplan-batch-{name}-{time.time_ns()}", pure=False, retries=0)
         futures[future] = (source, name)
     done: dict[str, SequenceResult] = {}
@@ -270,7 +274,7 @@ def _collect(future, source: str, name: str, folder: Path) -> SequenceResult:
     """The finished future as a SequenceResult; a failure's message (and a bug's traceback) in error.txt."""
     trace = ""
     if future.status == "finished":
-        result = future.result()
+        result = dataclasses.replace(future.result(), source=source)  # as given, not the absolute path sent
     elif future.status == "cancelled":
         result = SequenceResult(name, source, "bug", "cancelled (the scheduler dropped the task)")
     else:
@@ -279,7 +283,8 @@ def _collect(future, source: str, name: str, folder: Path) -> SequenceResult:
         trace = "".join(traceback.format_exception(type(exception), exception, future.traceback()))
     if result.status != "ok" and folder.parent.is_dir():
         folder.mkdir(exist_ok=True)
-        (folder / "error.txt").write_text(f"{source}: {result.status}: {result.error}\n" + (f"\n{trace}" if trace else ""))
+        text = f"{source}: {result.status}: {result.error}\n" + (f"\n{trace}" if trace else "")
+        (folder / "error.txt").write_text(text)
     return result
 
 

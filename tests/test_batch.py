@@ -104,15 +104,30 @@ def test_an_existing_cluster_at_its_scheduler_address(sequences, tmp_path):
     assert "2 of 2 sequences mapped" in result.stdout
 
 
-def test_an_unreachable_scheduler_is_one_line_and_fast(sequences, tmp_path):
-    with socket.socket() as probe:  # a port nobody listens on
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
-    started = time.perf_counter()
-    result = floorplan("batch", sequences["office"], "--out", tmp_path / "out",
-                       "--scheduler", f"tcp://127.0.0.1:{port}", "--timeout", 1)
+@pytest.mark.parametrize("listening", [False, True], ids=["nobody-listens", "accepts-but-never-answers"])
+def test_an_unreachable_scheduler_is_one_line_and_fast(sequences, tmp_path, listening):
+    with socket.socket() as port_holder:
+        port_holder.bind(("127.0.0.1", 0))
+        port = port_holder.getsockname()[1]
+        if listening:  # the kernel completes the TCP connect; nobody ever sends Dask's handshake
+            port_holder.listen()
+        else:
+            port_holder.close()
+        started = time.perf_counter()
+        result = floorplan("batch", sequences["office"], "--out", tmp_path / "out",
+                           "--scheduler", f"tcp://127.0.0.1:{port}", "--timeout", 1)
     assert time.perf_counter() - started < 20  # interpreter and imports included; the connect gives up after 1 s
     assert_one_line_error(result, f"tcp://127.0.0.1:{port}", "cannot reach the Dask scheduler")
+    assert not (tmp_path / "out" / "batch_summary.json").exists()
+
+
+def test_a_scheduler_without_workers_is_one_line(sequences, tmp_path):
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=0, processes=True, dashboard_address=None) as cluster:
+        result = floorplan("batch", sequences["office"], "--out", tmp_path / "out",
+                           "--scheduler", cluster.scheduler_address, "--timeout", 1)
+    assert_one_line_error(result, "the scheduler has no worker")
 
 
 def test_a_bug_in_one_sequence_is_isolated_with_its_type_and_traceback(tmp_path, monkeypatch):
@@ -137,7 +152,8 @@ def test_a_bug_in_one_sequence_is_isolated_with_its_type_and_traceback(tmp_path,
             Client(cluster) as client:
         batch = map_batch(["a/good", "b/bad", "c/bug"], tmp_path, Config(), client, on_result=seen.append)
     assert [s.status for s in batch.sequences] == ["ok", "failed", "bug"] and len(seen) == 3
-    assert batch.sequences[1].error == "b/bad: unreadable"
+    assert batch.sequences[1].error == f"{Path.cwd() / 'b' / 'bad'}: unreadable"  # sent as absolute paths
+    assert [s.source for s in batch.sequences] == ["a/good", "b/bad", "c/bug"]  # reported as given
     assert batch.sequences[2].error == "ZeroDivisionError: a bug"
     assert "fake_map_one" in (tmp_path / "bug" / "error.txt").read_text()  # the traceback, for the bug report
     assert [s.name for s in batch.failed] == ["bad", "bug"]

@@ -32,7 +32,7 @@ def add_arguments(parser) -> None:
     cluster.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                          help="use this running Dask scheduler and its workers instead of a local cluster")
     parser.add_argument("--timeout", type=float, default=10.0, metavar="S",
-                        help="give up on reaching the scheduler, or on it having no worker, after S seconds (default 10)")
+                        help="give up on reaching the scheduler, or on it having no worker, after S s (default 10)")
 
 
 def run(args) -> int:
@@ -80,12 +80,9 @@ class _client:
             logging.getLogger("distributed").setLevel(logging.WARNING)
         timeout = f"{self.args.timeout}s"
         if self.args.scheduler:
-            try:
-                with dask.config.set({"distributed.comm.timeouts.connect": timeout}):
-                    self.client = Client(self.args.scheduler, timeout=timeout)
-            except (OSError, TimeoutError, ValueError) as error:  # refused, timed out, not an address
-                raise InputError(f"{self.args.scheduler}: cannot reach the Dask scheduler "
-                                 f"({' '.join(str(error).split())})") from None
+            _probe(self.args.scheduler, self.args.timeout)
+            with dask.config.set({"distributed.comm.timeouts.connect": timeout}):
+                self.client = Client(self.args.scheduler, timeout=timeout)
             try:
                 self.client.wait_for_workers(1, timeout=self.args.timeout)
             except TimeoutError:
@@ -104,3 +101,31 @@ class _client:
             self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+
+
+def _probe(address: str, timeout_s: float) -> None:
+    """Connect to ``address`` and complete Dask's handshake within ``timeout_s``, or raise InputError.
+
+    distributed bounds the TCP connect by its timeout but not the handshake after it, so a port that accepts
+    and never answers (a stalled process, another service) would hang the Client for good; and a service that
+    answers garbage can make it decode an absurd frame length (MemoryError).
+    """
+    import asyncio
+
+    from distributed.comm import connect
+
+    from frame_parser.errors import InputError
+
+    async def handshake() -> None:
+        comm = await asyncio.wait_for(connect(address, timeout=timeout_s), timeout_s)
+        await comm.close()
+
+    try:
+        asyncio.run(handshake())
+    except (asyncio.TimeoutError, TimeoutError):
+        raise InputError(f"{address}: cannot reach the Dask scheduler (no answer within {timeout_s:g} s)") from None
+    except MemoryError:  # a frame length read from another protocol's bytes
+        raise InputError(f"{address}: cannot reach the Dask scheduler (it answered, but not as Dask)") from None
+    except (OSError, ValueError) as error:  # refused, unresolvable, not an address
+        raise InputError(f"{address}: cannot reach the Dask scheduler "
+                         f"({type(error).__name__}: {' '.join(str(error).split())})") from None

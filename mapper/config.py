@@ -141,6 +141,10 @@ class OdometryConfig:
     max_coast_s: float = 0.2
     """... for at most this long in a row; and never onto a prediction that was itself a surprising step
     (a sudden turn: the aligner, not the stale prediction, is then right), s."""
+    threads: int = 1
+    """Threads Open3D's alignment may use (0: all cores). Its parallel reductions sum in a varying order, so
+    with more than one thread the same recording tracks differently by a few micrometres per frame, and a
+    long run ends in a visibly different map; 1 makes runs repeatable (and resumable: ``--resume``)."""
 
 
 @dataclass(frozen=True)
@@ -273,6 +277,8 @@ class MapperConfig:
     """Processes that parse keyframes beside the mapping loop (0: parse in the loop, one core)."""
     parse_queue: int = 3
     """Keyframes waiting to be parsed before the loop waits (bounds memory and the graph's lag)."""
+    checkpoint_keyframes: int = 50
+    """``floorplan map`` saves its state every this many keyframes, for ``--resume`` after a crash (0: never)."""
 
 
 @dataclass(frozen=True)

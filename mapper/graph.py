@@ -55,6 +55,21 @@ class WallGraph:
         self._floor = False
         self.update_ms: list[float] = []  # iSAM2 update per keyframe
         self.estimate_ms: list[float] = []  # reading every variable's estimate out after it
+        self.journal: list[tuple[str, tuple]] = []
+        """Every call that changed the graph, with its arguments: replaying them rebuilds it exactly
+        (iSAM2 itself cannot be saved; see :meth:`replay`)."""
+
+    @classmethod
+    def replay(cls, config: GraphConfig | None, journal: list[tuple[str, tuple]]) -> "WallGraph":
+        """A graph rebuilt by repeating ``journal``'s calls in order (a checkpoint's graph).
+
+        iSAM2 is deterministic, so the result equals the graph that wrote the
+        journal bit for bit.
+        """
+        graph = cls(config)
+        for name, args in journal:
+            {"add_keyframe": graph.add_keyframe, "tie": graph.tie}[name](*args)
+        return graph
 
     # -- keys ---------------------------------------------------------------------------------
     @staticmethod
@@ -119,6 +134,9 @@ class WallGraph:
             The camera's usual height above the floor; a keyframe without a
             floor is held near it (``GraphConfig.eye_height_m`` sigma).
         """
+        copy = _frozen_copy
+        self.journal.append(("add_keyframe", (k, copy(world_from_camera_guess), previous, copy(previous_from_camera),
+                                              tracking_ok, link_scale, copy(floor_c), copy(list(walls)), eye_height_m)))
         gtsam = _gtsam()
         c = self.config
         graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
@@ -176,6 +194,7 @@ class WallGraph:
         latest measurement, given to the older, binds the two through that
         keyframe's pose (GTSAM has no plane-to-plane factor).
         """
+        self.journal.append(("tie", (k, j, _frozen_copy(normal_c), d)))
         gtsam = _gtsam()
         graph = gtsam.NonlinearFactorGraph()
         graph.add(self._wall_factor(k, j, normal_c, d, self._estimate.atPose3(self._x(k))))
@@ -210,6 +229,15 @@ class WallGraph:
     @property
     def keyframes(self) -> list[int]:
         return list(self._keyframes)
+
+
+def _frozen_copy(value):
+    """``value`` with every array in it (through tuples and lists) copied: a journal entry nobody can change."""
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    if isinstance(value, (tuple, list)):
+        return type(value)(_frozen_copy(v) for v in value)
+    return value
 
 
 def _plane_to_world(world_from_camera, normal_c: np.ndarray, d_c: float):

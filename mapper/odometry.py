@@ -68,6 +68,8 @@ class RGBDOdometry:
             raise ConfigError(f"mapper.odometry.method must be one of {', '.join(METHODS)}, "
                               f"got {self.config.method!r}")
         self._o3d = import_open3d()
+        if self.config.threads > 0:
+            self._o3d.utility.set_max_threads(int(self.config.threads))
         scale = self.config.scale
         self._size = (max(int(round(intrinsics.width * scale)), 16), max(int(round(intrinsics.height * scale)), 16))
         sx, sy = self._size[0] / intrinsics.width, self._size[1] / intrinsics.height
@@ -94,6 +96,32 @@ class RGBDOdometry:
         self._dt = 1.0 / 30.0
         self.coasted = 0
         """Frames that took weakly seen motion from the prediction (both aligners unbelievable)."""
+
+    def state(self) -> dict:
+        """The tracker's memory besides the previous frame itself (see :meth:`restore`), for a checkpoint."""
+        return {"velocity": self._velocity.copy(), "trusted": self._trusted, "coasting": self._coasting,
+                "time": self._time, "dt": self._dt, "coasted": self.coasted}
+
+    def restore(self, state: dict, previous: RGBDFrame | None) -> None:
+        """Continue after ``previous``, the last frame tracked before :meth:`state` was taken.
+
+        The previous image and its ORB features are recomputed from the frame
+        (both are deterministic functions of it), so a resumed run tracks the
+        next frame exactly as the uninterrupted run did.
+        """
+        self._velocity = np.array(state["velocity"], np.float64)
+        self._trusted, self._coasting = bool(state["trusted"]), int(state["coasting"])
+        self._time, self._dt, self.coasted = state["time"], float(state["dt"]), int(state["coasted"])
+        self._previous = self._features = None
+        if previous is not None:
+            self._previous = self._image(previous)
+            if self.config.feature_guess:
+                self._features = self._features_of(previous)
+
+    def _features_of(self, frame: RGBDFrame) -> tuple:
+        """ORB keypoints, descriptors and the depth they are lifted with."""
+        keypoints, descriptors = self._orb.detectAndCompute(cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2GRAY), None)
+        return keypoints, descriptors, frame.depth_m
 
     def _image(self, frame: RGBDFrame):
         o3d = self._o3d
@@ -187,9 +215,8 @@ class RGBDOdometry:
         Dense alignment converges only from near the answer; a large step (a
         quick turn, a low frame rate) starts it from this guess instead.
         """
-        gray = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2GRAY)
-        keypoints, descriptors = self._orb.detectAndCompute(gray, None)
-        previous, self._features = self._features, (keypoints, descriptors, frame.depth_m)
+        previous, self._features = self._features, self._features_of(frame)
+        keypoints, descriptors = self._features[:2]
         if previous is None or descriptors is None or previous[1] is None or len(keypoints) < 20:
             return None
         prev_keypoints, prev_descriptors, prev_depth = previous

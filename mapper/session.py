@@ -63,12 +63,19 @@ class MapResult:
 
 
 def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", every: int = 1,
-                 limit: int | None = None, progress=None, recorder=None) -> MapResult:
+                 limit: int | None = None, progress=None, recorder=None, checkpoint_dir=None,
+                 resume_from=None) -> MapResult:
     """Map a source into a floor plan (see the module docstring).
 
     ``recorder`` (a :class:`mapper.export.rerun_recording.RerunRecorder`, or
     anything with its ``frame`` / ``keyframe`` / ``plan`` methods) is told
     every frame, every keyframe and the growing plan.
+
+    With ``checkpoint_dir``, the run's state is saved there every
+    ``mapper.checkpoint_keyframes`` keyframes (:mod:`mapper.checkpoint`).
+    With ``resume_from`` (a folder holding a checkpoint of this same run),
+    the run starts from that checkpoint instead of from the first frame, and
+    ends as the uninterrupted run would.
     """
     if poses not in POSES:
         raise ValueError(f"poses must be one of {POSES}, got {poses!r}")
@@ -94,6 +101,42 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     doubt = 0  # keyframes still allowed to close loops past the gates after a doubtful odometry step
     world_from_odom = None
     failures: list[tuple[int, str]] = []
+    graph_odom: dict[int, np.ndarray] = {}
+    heights: list[float] = []  # camera heights above the floor measured so far
+    corrections = {"turned": 0, "moved": 0, "merged": 0}
+    held: dict = {}  # keyframe -> its frame, until parsed (only for a recorder)
+    submitted = 0  # keyframes sent to the parser
+    fingerprint = start = None
+    if checkpoint_dir is not None or resume_from is not None:
+        from mapper import checkpoint
+
+        fingerprint = checkpoint.run_fingerprint(source, config, poses, every, limit)
+    if resume_from is not None:
+        saved = checkpoint.load_checkpoint(resume_from, fingerprint)
+        (landmarks, observations, timings, frame_indices, stamps, anchors, odometry_poses, keyframes, odom,
+         keyframe_odom, last_key, previous_gt, lost, lost_since_keyframe, doubt, world_from_odom, failures,
+         graph_odom, heights, corrections, submitted) = (saved[name] for name in _LOOP_STATE)
+        graph = WallGraph.replay(mapper.graph, saved["graph_journal"])
+        source.skipped.extend(saved["skipped"])
+        if odometry is not None:
+            odometry.restore(saved["odometry"], source[frame_indices[-1]])
+        start = frame_indices[-1] + every
+
+    def save_checkpoint() -> None:
+        values = locals_of_loop()
+        state = {name: values[name] for name in _LOOP_STATE}
+        state.update(fingerprint=fingerprint, graph_journal=graph.journal, skipped=list(source.skipped),
+                     odometry=None if odometry is None else odometry.state())
+        checkpoint.save_checkpoint(checkpoint_dir, state)
+
+    def locals_of_loop() -> dict:
+        return {"landmarks": landmarks, "observations": observations, "timings": timings,
+                "frame_indices": frame_indices, "stamps": stamps, "anchors": anchors,
+                "odometry_poses": odometry_poses, "keyframes": keyframes, "odom": odom, "keyframe_odom": keyframe_odom,
+                "last_key": last_key, "previous_gt": previous_gt, "lost": lost,
+                "lost_since_keyframe": lost_since_keyframe, "doubt": doubt, "world_from_odom": world_from_odom,
+                "failures": failures, "graph_odom": graph_odom, "heights": heights, "corrections": corrections,
+                "submitted": submitted}
 
     def add_keyframe(k: int, result) -> bool:
         """Put parsed keyframe ``k`` in the graph; False when the map has not started and ``k`` has no floor."""
@@ -143,12 +186,9 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                                     {lm.id: _landmark_offset(graph, lm) for lm in landmarks}, config))
         return True
 
-    graph_odom: dict[int, np.ndarray] = {}
-    heights: list[float] = []  # camera heights above the floor measured so far
-    corrections = {"turned": 0, "moved": 0, "merged": 0}
-    held: dict = {}  # keyframe -> its frame, until parsed (only for a recorder)
     with KeyframeParser(config, mapper.parse_workers, mapper.parse_queue, stages=recorder is not None) as parser:
-        for frame in source.frames(every=every, limit=limit):
+        remaining = None if limit is None else limit - len(frame_indices)
+        for frame in source.frames(every=every, limit=remaining, start=start or 0):
             started = time.perf_counter()
             if odometry is not None:
                 step = odometry.track(frame)
@@ -175,15 +215,22 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                 if recorder is not None:
                     held[k] = frame
                 ready = parser.submit(k, frame)
-                if world_from_odom is None:  # until the map starts, wait: a keyframe without a floor is dropped
-                    ready += parser.drain()
+                submitted += 1
+                checkpoint_now = checkpoint_dir is not None and mapper.checkpoint_keyframes > 0 and \
+                    submitted % mapper.checkpoint_keyframes == 0
+                if world_from_odom is None or checkpoint_now:  # until the map starts, wait: a keyframe without
+                    ready += parser.drain()                    # a floor is dropped; a checkpoint holds no queue
                 for done, result in ready:
                     if not add_keyframe(done, result):
                         keyframe_odom = last_key = None
+            else:
+                checkpoint_now = False
             frame_indices.append(frame.index)
             stamps.append(source.timestamps[frame.index])
             anchors.append(None if last_key is None else (last_key, np.linalg.inv(keyframe_odom) @ odom))
             odometry_poses.append(odom.copy())
+            if checkpoint_now and world_from_odom is not None:
+                save_checkpoint()
             timings["frame"].append(1000.0 * (time.perf_counter() - started))
             if recorder is not None:
                 estimate = None
@@ -220,6 +267,12 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     timings["graph_estimate"] = list(graph.estimate_ms)
     return MapResult(plan, plan_odometry, frame_indices, np.array(stamps), np.array(world_poses),
                      np.array(odometry_world), keyframes, len(landmarks), lost, failures, timings, corrections)
+
+
+_LOOP_STATE = ("landmarks", "observations", "timings", "frame_indices", "stamps", "anchors", "odometry_poses",
+               "keyframes", "odom", "keyframe_odom", "last_key", "previous_gt", "lost", "lost_since_keyframe",
+               "doubt", "world_from_odom", "failures", "graph_odom", "heights", "corrections", "submitted")
+"""The mapping loop's variables a checkpoint keeps (with the graph's journal and the odometry's memory)."""
 
 
 class _PosesOf(dict):

@@ -101,8 +101,8 @@ class FrameSource(abc.ABC):
     def __iter__(self) -> Iterator[RGBDFrame]:
         return self.frames()
 
-    def frames(self, every: int = 1, limit: int | None = None) -> Iterator[RGBDFrame]:
-        """Yield readable frames, every ``every``-th, at most ``limit`` of them.
+    def frames(self, every: int = 1, limit: int | None = None, start: int = 0) -> Iterator[RGBDFrame]:
+        """Yield readable frames ``start``, ``start + every``, ..., at most ``limit`` of them.
 
         Unreadable frames are skipped with a warning and recorded in
         :attr:`skipped`; they do not count toward ``limit``.
@@ -110,7 +110,7 @@ class FrameSource(abc.ABC):
         if every < 1:
             raise InputError(f"--every must be >= 1, got {every}")
         yielded = 0
-        for index in range(0, len(self), every):
+        for index in range(start, len(self), every):
             if limit is not None and yielded >= limit:
                 return
             try:

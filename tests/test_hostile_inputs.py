@@ -31,6 +31,7 @@ W, H = 160, 120
 SMALL_CAMERA = {"width": W, "height": H, "fx": 131.25, "fy": 131.25, "cx": 79.5, "cy": 59.5}
 FRAMES = 16
 MAPPED = "mapped"  # the clean recording's map, a folder inside it (the TUM reader ignores it)
+PARSED = "parsed"  # ... and its first two frames parsed
 MIDDLE = 7  # the frame a per-frame corruption hits
 GT_GAP = 3  # frames MIDDLE, MIDDLE + 1, ... without a ground-truth pose
 
@@ -51,9 +52,10 @@ def clean(tmp_path_factory) -> Path:
     spec, seed = parse_synthetic(str(SPECS / "two_rooms.toml"))
     out = tmp_path_factory.mktemp("clean") / "rgbd_two_rooms"
     write_simulation(SyntheticSource(spec, config, seed, str(SPECS / "two_rooms.toml")), out, workers=1)
-    shutil.rmtree(out / "gt")  # ground-truth labels: not what these tests read
     mapped = floorplan("map", out, "--out", out / MAPPED)  # for eval and export to read
     assert mapped.returncode == 0, mapped.stderr
+    parsed = floorplan("parse", out, "--out", out / PARSED, "--limit", "2")  # for eval-frames
+    assert parsed.returncode == 0, parsed.stderr
     return out
 
 
@@ -410,6 +412,31 @@ def plan_wrong_type(seq, tmp):
     return [path], path
 
 
+def building_cut_short(seq, tmp):
+    (seq / "gt" / "building.json").write_bytes(b"{\"rooms\": [1, 2")  # cut short
+    return [seq / MAPPED, seq], seq / "gt" / "building.json"
+
+
+def building_wrong_structure(seq, tmp):
+    (seq / "gt" / "building.json").write_text(json.dumps({"rooms": "none", "walls": 3}))
+    return [seq / MAPPED, seq], seq / "gt" / "building.json"
+
+
+def map_plan_garbage(seq, tmp):
+    (seq / MAPPED / "floorplan.json").write_text("[1, 2, 3]")
+    return [seq / MAPPED, seq], seq / MAPPED / "floorplan.json"
+
+
+def layout_png_garbage(seq, tmp):
+    path = seq / PARSED / "frames" / "000001" / "layout.png"
+    garble(path)
+    return [seq / PARSED, seq], path
+
+
+def label_png_truncated(seq, tmp):
+    return [seq / PARSED, seq], truncate(seq / "gt" / "labels" / "000000.png")
+
+
 def plan_fine(seq, tmp):
     return [seq / MAPPED / "floorplan.json"], Path("/sys/kernel")
 
@@ -494,6 +521,14 @@ CASES = [
     ("trajectory.txt pose with NaN", ("eval", "SOURCE"), trajectory_nan, error("not a valid pose")),
     ("trajectory.txt of another time", ("eval", "SOURCE"), trajectory_of_another_time, error("trajectory.txt")),
     ("ground truth absent", ("eval", "SOURCE"), ground_truth_absent, error("no ground-truth poses")),
+    ("gt/building.json cut short", ("eval", "SOURCE"), building_cut_short, error("not JSON")),
+    ("gt/building.json of another structure", ("eval", "SOURCE"), building_wrong_structure,
+     error("not a simulated building's ground truth")),
+    ("the map's floorplan.json not a plan", ("eval", "SOURCE"), map_plan_garbage, error("not a floor plan")),
+    ("a parsed layout.png corrupt", ("eval-frames", "SOURCE"), layout_png_garbage,
+     error("not a single-channel label PNG")),
+    ("a ground-truth label PNG truncated", ("eval-frames", "SOURCE"), label_png_truncated,
+     error("not a single-channel label PNG")),
     ("floorplan.json byte garbage", ("export", "SOURCE", "--svg", "OUT.svg"), plan_garbage, error("floorplan.json")),
     ("floorplan.json zero bytes", ("export", "SOURCE", "--dxf", "OUT.dxf"), plan_zero_bytes, error("not JSON")),
     ("floorplan.json a wall of the wrong type", ("export", "SOURCE", "--svg", "OUT.svg"), plan_wrong_type,
@@ -711,3 +746,49 @@ def test_map_of_a_sequence_that_never_sees_a_room_is_one_error_not_an_empty_plan
     assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
     assert "no frame had a recoverable floor; nothing to map" in result.stderr and str(seq) in result.stderr
     assert not (tmp_path / "out" / "floorplan.json").exists()
+
+
+def _float_depth_mcap(path, depth_m: np.ndarray, frames: int = 3) -> Path:
+    """A ROS 2 MCAP of grey colour and 32FC1 depth (metres) with the given depth in every frame."""
+    from mcap_ros2.writer import Writer
+
+    from tests.test_mcap import IMAGE_DEF, header
+
+    with open(path, "wb") as handle:
+        writer = Writer(handle)
+        image = writer.register_msgdef("sensor_msgs/msg/Image", IMAGE_DEF)
+        for i in range(frames):
+            t = 10.0 + i / 30.0
+            ns = int(t * 1e9)
+            writer.write_message("/camera/color/image_raw", image, {
+                "header": header(t), "height": H, "width": W, "encoding": "rgb8", "is_bigendian": 0, "step": 3 * W,
+                "data": np.full((H, W, 3), 90, np.uint8).tobytes()}, ns, ns)
+            writer.write_message("/camera/depth/image_raw", image, {
+                "header": header(t), "height": H, "width": W, "encoding": "32FC1", "is_bigendian": 0, "step": 4 * W,
+                "data": depth_m.astype(np.float32).tobytes()}, ns, ns)
+        writer.finish()
+    return path
+
+
+def test_mcap_float_depth_with_nan_inf_and_negatives_reads_them_as_missing(tmp_path):
+    from mapper.sources import open_source
+
+    depth = np.full((H, W), 2.0, np.float32)
+    depth[0] = np.nan
+    depth[1] = np.inf
+    depth[2] = -np.inf
+    depth[3] = -1.5
+    camera = tmp_path / "camera.json"
+    camera.write_text(json.dumps({**SMALL_CAMERA, "depth_scale": 1000.0}))
+    source = open_source(_float_depth_mcap(tmp_path / "float.mcap", depth), camera=camera)
+    frame = source[1]
+    assert np.all(frame.depth_m[:4] == 0.0) and np.all(frame.depth_m[4:] == 2.0)
+
+
+def test_mcap_float_depth_all_nan_is_one_error(tmp_path, capfd):
+    camera = tmp_path / "camera.json"
+    camera.write_text(json.dumps({**SMALL_CAMERA, "depth_scale": 1000.0}))
+    path = _float_depth_mcap(tmp_path / "nan.mcap", np.full((H, W), np.nan, np.float32))
+    result = floorplan_here(capfd, "info", path, "--camera", camera)
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert "nan.mcap: no depth reading in the first 3 frames" in result.stderr

@@ -103,9 +103,15 @@ def score_frame(predicted: np.ndarray, truth: np.ndarray, index: int = 0, min_wa
 
 def read_labels(path: Path) -> np.ndarray:
     """A uint16 label PNG, or one clear error."""
+    from mapper.sources.images import decode_quietly
+
     if not path.is_file():
         raise InputError(f"{path}: label image not found")
-    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    try:
+        data = path.read_bytes()
+    except OSError as error:
+        raise InputError(f"{path}: cannot read ({error.strerror or error})") from None
+    image, _ = decode_quietly(data, cv2.IMREAD_UNCHANGED)  # what the decoder says of a damaged file: not shown
     if image is None or image.ndim != 2:
         raise InputError(f"{path}: not a single-channel label PNG")
     return image

@@ -170,6 +170,20 @@ def room_scores(plan: dict, building: dict, camera_xy: np.ndarray) -> dict:
                                         for r, v in zip(visited, per_room)]}
 
 
+def _read_json(path) -> object:
+    """A JSON file, or one :class:`InputError` naming it."""
+    import json
+
+    from frame_parser.errors import InputError
+
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as error:
+        raise InputError(f"{path}: cannot read ({getattr(error, 'strerror', None) or error})") from None
+    except json.JSONDecodeError as error:
+        raise InputError(f"{path}: not JSON ({error.msg} at line {error.lineno})") from None
+
+
 def evaluate_map(pred_dir, gt_path, max_dt_s: float = 0.02) -> dict:
     """Score a ``floorplan map`` output folder against a ground truth.
 
@@ -199,8 +213,8 @@ def evaluate_map(pred_dir, gt_path, max_dt_s: float = 0.02) -> dict:
     if (pred_dir / "odometry_only" / "trajectory.txt").is_file():
         plans["odometry_only"] = pred_dir / "odometry_only"
     building_file, seen_file = gt_path / "gt" / "building.json", gt_path / "gt" / "seen.json"
-    building = json.loads(building_file.read_text()) if building_file.is_file() else None
-    seen = json.loads(seen_file.read_text()) if seen_file.is_file() else None
+    building = _read_json(building_file) if building_file.is_file() else None
+    seen = _read_json(seen_file) if seen_file.is_file() else None
     finite = np.isfinite(gt_poses[:, 0, 0])
     for label, folder in plans.items():
         stamps, poses = read_tum_trajectory(folder / "trajectory.txt")
@@ -210,10 +224,17 @@ def evaluate_map(pred_dir, gt_path, max_dt_s: float = 0.02) -> dict:
             raise InputError(f"{folder / 'trajectory.txt'}: {error}") from None
         scores = ate.to_dict()
         if building is not None and seen is not None:
+            from mapper.export.json import read_plan
+
             alignment = plan_alignment(stamps, poses, source.timestamps, gt_poses, max_dt_s)
-            plan = transform_plan(json.loads((folder / "floorplan.json").read_text()), alignment)
+            read_plan(folder / "floorplan.json")  # one clear error if it is no floor plan
+            plan = transform_plan(_read_json(folder / "floorplan.json"), alignment)
             scores["plan_alignment"] = np.round(alignment, 9).tolist()
-            scores.update(wall_scores(plan, building, seen))
-            scores.update(room_scores(plan, building, gt_poses[finite][:, :2, 3]))
+            try:
+                scores.update(wall_scores(plan, building, seen))
+                scores.update(room_scores(plan, building, gt_poses[finite][:, :2, 3]))
+            except (KeyError, IndexError, TypeError, ValueError) as error:
+                raise InputError(f"{building_file} or {seen_file.name}: not a simulated building's ground truth "
+                                 f"({type(error).__name__}: {error})") from None
         result[label] = scores
     return result

@@ -7,8 +7,10 @@ building at 30 Hz (``--frames`` of it, rendered before any timing) and maps
 it. Reports frames per second end to end, the median milliseconds per
 component (odometry per frame; parse and graph per keyframe), the iSAM2
 update time around 100, 500 and 1,000 keyframes (it should stay flat as the
-map grows), and the peak resident memory of the mapping process and of the
-parse worker. ``--workers 0`` parses in the mapping loop (one core), the
+map grows), and the resident memory of the mapping process and of the
+parse worker (checkpoints are saved as ``floorplan map`` saves them, and
+timed): sampled at 1,000, 5,000 and 10,000 frames (it should stay
+bounded: no per-frame images are kept) and at its peak. ``--workers 0`` parses in the mapping loop (one core), the
 default 1 in a worker process beside it (both cores).
 """
 
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import resource
 import subprocess
@@ -52,11 +55,33 @@ class Repeated:
     def ground_truth_pose(self, index: int):
         return self.source.ground_truth_pose(index % self.n)
 
-    def frames(self, every: int = 1, limit: int | None = None):
-        for count, index in enumerate(range(0, len(self), every)):
+    def frames(self, every: int = 1, limit: int | None = None, start: int = 0):
+        for count, index in enumerate(range(start, len(self), every)):
             if limit is not None and count >= limit:
                 return
             yield self[index]
+
+
+def rss_mb(pid: int) -> float:
+    """Resident memory of process ``pid`` now, MB (Linux /proc; 0 where unreadable)."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return round(int(line.split()[1]) / 1024.0, 1)
+    except OSError:
+        pass
+    return 0.0
+
+
+def children() -> list[int]:
+    """Process ids of this process's children (the parse worker among them)."""
+    pids = []
+    for task in Path("/proc/self/task").glob("*"):
+        try:
+            pids += [int(p) for p in (task / "children").read_text().split()]
+        except OSError:
+            continue
+    return pids
 
 
 def main() -> None:
@@ -92,8 +117,15 @@ def main() -> None:
     source = open_source(source_name, config=config)
     if args.repeat > 1:
         source = Repeated(source, args.repeat)
+    rss_at: dict[str, list[float]] = {}
+
+    def sample(done: int) -> None:
+        if done in (1000, 5000, 10000):
+            rss_at[str(done)] = [rss_mb(os.getpid()), max([rss_mb(pid) for pid in children()] or [0.0])]
+
     started = time.perf_counter()
-    result = map_sequence(source, config, args.poses)
+    checkpoints = tempfile.mkdtemp(prefix="map_sequence_checkpoint_")  # as floorplan map does, every 50 keyframes
+    result = map_sequence(source, config, args.poses, progress=sample, checkpoint_dir=checkpoints)
     seconds = time.perf_counter() - started
     updates = result.timings_ms["graph_update"]
 
@@ -111,6 +143,7 @@ def main() -> None:
         "isam2_update_ms_at_keyframes": {str(n): around(n) for n in (100, 500, 1000)},
         "estimate_ms_at_keyframes": {str(n): around(n, result.timings_ms["graph_estimate"]) for n in (100, 500, 1000)},
         "parse_workers": args.workers,
+        "rss_mb_at_frames": {k: {"mapping": v[0], "worker": v[1]} for k, v in rss_at.items()},
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
         "peak_rss_worker_mb": round(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0, 1),
         "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
@@ -124,6 +157,8 @@ def main() -> None:
     print("  iSAM2 update at 100 / 500 / 1000 keyframes: "
           + " / ".join(str(v) for v in record["isam2_update_ms_at_keyframes"].values()) + " ms; reading the "
           "estimate out after it " + " / ".join(str(v) for v in record["estimate_ms_at_keyframes"].values()) + " ms")
+    for n, v in record["rss_mb_at_frames"].items():
+        print(f"  memory at {n:>5} frames: {v['mapping']:.0f} MB (mapping), {v['worker']:.0f} MB (parse worker)")
     print(f"  peak memory {record['peak_rss_mb']:.0f} MB (mapping), {record['peak_rss_worker_mb']:.0f} MB (largest child)")
     if args.json:
         Path(args.json).write_text(json.dumps(record, indent=2) + "\n")

@@ -230,7 +230,9 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
             anchors.append(None if last_key is None else (last_key, np.linalg.inv(keyframe_odom) @ odom))
             odometry_poses.append(odom.copy())
             if checkpoint_now and world_from_odom is not None:
+                saving = time.perf_counter()
                 save_checkpoint()
+                timings.setdefault("checkpoint", []).append(1000.0 * (time.perf_counter() - saving))
             timings["frame"].append(1000.0 * (time.perf_counter() - started))
             if recorder is not None:
                 estimate = None

@@ -100,6 +100,10 @@ class CameraIntrinsics:
                 "fy": float(self.fy), "cx": float(self.cx), "cy": float(self.cy)}
 
 
+MIN_SIZE_PX = 2
+"""Smallest width and height of a frame: a one-pixel row or column has no surface to triangulate."""
+
+
 @dataclass(frozen=True)
 class RGBDFrame:
     """One registered colour + depth image, validated when built.
@@ -134,6 +138,9 @@ class RGBDFrame:
             raise InputError(
                 f"colour is {rgb.shape[1]}x{rgb.shape[0]} but depth is {depth.shape[1]}x{depth.shape[0]}"
             )
+        if min(depth.shape) < MIN_SIZE_PX:
+            raise InputError(f"images are {depth.shape[1]}x{depth.shape[0]}: a frame needs at least "
+                             f"{MIN_SIZE_PX} pixels each way")
         if not isinstance(self.intrinsics, CameraIntrinsics):
             raise InputError(f"intrinsics: expected CameraIntrinsics, got {type(self.intrinsics).__name__}")
         k = self.intrinsics

@@ -333,3 +333,30 @@ def test_mcap_reader_on_garbage(tmp_path, valid_mcap):
                 survives(source.__getitem__, index)
 
     check()
+
+
+@settings(max_examples=EXAMPLES, deadline=None)
+@given(st.integers(1, 12), st.integers(1, 12), st.floats(0.5, 1e4), st.floats(0.0, 1.0), st.floats(0.0, 1.0),
+       st.integers(0, 2**32 - 1))
+def test_parse_frame_on_any_image_size_and_camera(w, h, f, a, b, seed):
+    """Tiny images and any focal length: a layout, a reason, or (below 2 x 2 pixels) the frame's own error."""
+    k = CameraIntrinsics(f, f, min(a * w, w - 1e-3), min(b * h, h - 1e-3), w, h)
+    rng = np.random.default_rng(seed)
+    frame = survives(RGBDFrame, rng.integers(0, 256, (h, w, 3), dtype=np.uint8),
+                     rng.uniform(0.0, 5.0, (h, w)).astype(np.float32), k)
+    assert (frame is None) == (min(w, h) < 2)
+    if frame is not None:
+        parse = parse_frame(frame)
+        assert parse.ok or parse.reason
+
+
+@pytest.mark.xfail(strict=True, raises=AttributeError, reason=(
+    "frame_parser.segmentation.triangulate on a one-pixel-wide image: cv2.Subdiv2D((0, 0, 1, h)).getTriangleList() "
+    "returns an empty tuple, and tuple.reshape raises AttributeError (segmentation.py, triangulate); RGBDFrame now "
+    "refuses frames under 2 x 2 pixels, so parse_frame never gets there"))
+@pytest.mark.parametrize("shape", [(48, 1, 3), (1, 64, 3)])
+def test_segment_on_a_one_pixel_wide_image(shape):
+    from frame_parser.config import SegmentationConfig
+    from frame_parser.segmentation import segment
+
+    segment(np.full(shape, 100, np.uint8), SegmentationConfig())

@@ -792,3 +792,13 @@ def test_mcap_float_depth_all_nan_is_one_error(tmp_path, capfd):
     result = floorplan_here(capfd, "info", path, "--camera", camera)
     assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
     assert "nan.mcap: no depth reading in the first 3 frames" in result.stderr
+
+
+def test_mcap_float_depth_in_millimetres_is_one_error_that_says_so(tmp_path, capfd):
+    camera = tmp_path / "camera.json"
+    camera.write_text(json.dumps({**SMALL_CAMERA, "depth_scale": 1000.0}))
+    path = _float_depth_mcap(tmp_path / "mm.mcap", np.full((H, W), 2000.0, np.float32))  # 32FC1 is metres
+    result = floorplan_here(capfd, "info", path, "--camera", camera)
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert "mm.mcap: depth implausible" in result.stderr and "median 2000.00 m" in result.stderr
+    assert "at 1000 per metre it would be 2.00 m: the depth topic's encoding (32FC1)" in result.stderr

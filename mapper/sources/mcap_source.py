@@ -178,6 +178,11 @@ class McapSource(FrameSource):
         self.notes.append(f"colour {self._rgb_topic}, depth {self._depth_topic}: {len(pairs)} pairs of "
                           f"{len(colour)} colour and {len(depth)} depth messages")
         self._handle = None
+        self._depth_encoding = encodings.get(self._depth_topic) or "compressed"
+
+    def depth_scale_setting(self, scale: float) -> str:
+        """An MCAP's depth scale is its depth encoding's (16UC1 millimetres, 32FC1 metres): the recording's to fix."""
+        return f"the depth topic's encoding ({self._depth_encoding}) implies {self.depth_scale:g}; re-record or convert it"
 
     @property
     def topics(self) -> tuple[str, str]:

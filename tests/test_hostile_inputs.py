@@ -203,6 +203,41 @@ def intrinsics_principal_point_outside(seq, tmp):
     return [seq], set_camera(seq, cx=500.0)
 
 
+def as_redwood(seq: Path) -> Path:
+    """The same frames as a Redwood folder (image/, depth/, trajectory.log, camera.json), beside ``seq``."""
+    from mapper.poses import read_tum_trajectory, write_redwood_log
+
+    folder = seq.parent / "redwood"
+    (folder / "image").mkdir(parents=True)
+    (folder / "depth").mkdir()
+    for i, (colour, depth) in enumerate(zip(colour_files(seq), depth_files(seq))):
+        shutil.copy(colour, folder / "image" / f"{i:05d}.png")
+        shutil.copy(depth, folder / "depth" / f"{i:05d}.png")
+    shutil.copy(seq / "camera.json", folder / "camera.json")
+    write_redwood_log(folder / "trajectory.log", read_tum_trajectory(seq / "groundtruth.txt")[1])
+    return folder
+
+
+def redwood_log_garbage(seq, tmp):
+    folder = as_redwood(seq)
+    (folder / "trajectory.log").write_bytes(bytes(range(256)))
+    return [folder], folder / "trajectory.log"
+
+
+def redwood_log_cut(seq, tmp):
+    folder = as_redwood(seq)
+    lines = (folder / "trajectory.log").read_text().splitlines()
+    (folder / "trajectory.log").write_text("\n".join(lines[:12]) + "\n")
+    return [folder], folder / "trajectory.log"
+
+
+def redwood_depth_truncated(seq, tmp):
+    folder = as_redwood(seq)
+    for path in sorted((folder / "depth").iterdir()):
+        truncate(path)
+    return [folder], folder / "depth" / "00000.png"
+
+
 def camera_json_garbage(seq, tmp):
     (seq / "camera.json").write_bytes(bytes(range(256)))
     return [seq], seq / "camera.json"
@@ -351,6 +386,14 @@ def timestamps_shuffled(seq, tmp):
     return [seq], seq
 
 
+def associations_shuffled(seq, tmp):
+    lines = [f"{c.stem} {c.relative_to(seq)} {d.stem} {d.relative_to(seq)}"
+             for c, d in zip(colour_files(seq), depth_files(seq))]
+    np.random.default_rng(2).shuffle(lines)
+    (seq / "associations.txt").write_text("\n".join(lines) + "\n")
+    return [seq], seq
+
+
 def timestamps_duplicated(seq, tmp):
     for name in ("rgb.txt", "depth.txt"):
         lines = (seq / name).read_text().splitlines()
@@ -496,6 +539,9 @@ CASES = [
     ("intrinsics with an absurd focal length", PARSE, intrinsics_absurd_focal_length, error("field of view")),
     ("intrinsics with the principal point outside", INFO, intrinsics_principal_point_outside,
      error("principal point", "lies outside")),
+    ("Redwood trajectory.log byte garbage", INFO, redwood_log_garbage, error("trajectory.log")),
+    ("Redwood trajectory.log cut mid-block", PARSE, redwood_log_cut, error("expected blocks of 5 lines")),
+    ("Redwood depth PNG truncated, every frame", MAP, redwood_depth_truncated, error("truncated PNG")),
     ("camera.json byte garbage", INFO, camera_json_garbage, error("not valid JSON")),
     ("camera.json fx of the wrong type", INFO, camera_json_wrong_type, error("fx must be a finite number")),
     ("rgb.txt byte garbage", INFO, rgb_list_garbage, error("rgb.txt")),
@@ -551,7 +597,9 @@ CASES = [
     ("one depth all zero", MAP_ALL, one_depth_all_zero, Skip("lost_frames", 1, exact=False)),
     ("one depth absurd (13 m)", PARSE_ALL, one_depth_absurd, Skip("failures", 1, exact=False)),
     ("one colour fully dark", MAP_ALL, one_colour_dark, Skip("skipped", 0)),
-    ("timestamps out of order", PARSE_ALL, timestamps_shuffled, Skip("skipped", 0)),
+    ("timestamps out of order (rgb.txt, depth.txt)", PARSE_ALL, timestamps_shuffled, Skip("skipped", 0)),
+    ("timestamps out of order (associations.txt)", PARSE_ALL, associations_shuffled,
+     Skip("source_notes", 2, "steps back in time")),
     ("timestamps duplicated", PARSE_ALL, timestamps_duplicated,
      Skip("source_notes", 1, "share a timestamp", exact=False)),
     ("timestamps duplicated", MAP_ALL, timestamps_duplicated, Skip("source_notes", 1, "share a timestamp", exact=False)),

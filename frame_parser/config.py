@@ -174,6 +174,9 @@ class WallsConfig:
     """Gaps up to this close within a segment, m."""
     min_segment_m: float = 0.15
     """Shorter segments are dropped, m."""
+    low_band_m: tuple[float, float] = (0.1, 1.0)
+    """Heights above the floor of a wall's *lower part*, whose stretches add interval end points
+    (a doorway under a seen lintel; ours), m."""
 
 
 @dataclass(frozen=True)

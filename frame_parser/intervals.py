@@ -4,7 +4,8 @@ After rectifying tilt and roll with ``camera_from_manhattan``, vertical lines
 in the scene (corners, the ends of walls, occlusion boundaries) become lines
 of constant *horizontal angle*. Candidate end points are the extents of the
 wall segments and the intersections of every pair of perpendicular walls
-(possible corners). Their horizontal angles, sorted, cut the field of view
+(possible corners); ours besides, the extents of each wall's lower part,
+which end at a doorway even where the lintel above it was seen. Their horizontal angles, sorted, cut the field of view
 into intervals; extra end points are harmless, since the labelling of
 Sec. II-F merges neighbours with the same wall.
 
@@ -116,7 +117,7 @@ def divide_field_of_view(intrinsics: CameraIntrinsics, frame: ManhattanFrame, wa
     lo, hi = field_of_view(intrinsics, frame.camera_from_manhattan, forward, right)
     points = []
     for wall in walls.walls:
-        for s0, s1 in wall.segments_m:
+        for s0, s1 in wall.segments_m + wall.low_segments_m:
             for s in (s0, s1):
                 point = np.zeros(2)
                 point[wall.axis] = wall.position_m

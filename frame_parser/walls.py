@@ -43,6 +43,9 @@ class Wall:
         Heights above the floor its points span, m.
     points : int
         Pixels it was made from.
+    low_segments_m : tuple of (float, float)
+        Observed stretches of its lower part (``low_band_m`` above the floor): a doorway under a
+        lintel seen whole is a gap here though not in ``segments_m`` (ours: more interval end points).
     """
 
     wall_id: int
@@ -53,6 +56,7 @@ class Wall:
     planes: tuple[int, ...]
     z_range_m: tuple[float, float]
     points: int
+    low_segments_m: tuple[tuple[float, float], ...] = ()
 
     @property
     def normal_m(self) -> np.ndarray:
@@ -142,10 +146,13 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         segments = wall_segments(run, config, weight=step)
         if not segments:
             continue
+        above_floor = coords[:, 2] + height
+        low = (above_floor >= config.low_band_m[0]) & (above_floor <= config.low_band_m[1])
         index = len(walls)
         labels[mask] = index
         walls.append(Wall(index, axis, position, segments, False, tuple(sorted(p[2] for p in group)),
-                          (float(z0), float(z1)), int(sum(len(p[3]) for p in group))))
+                          (float(z0), float(z1)), int(sum(len(p[3]) for p in group)),
+                          wall_segments(run[low], config, weight=step)))
     x0, x1, y0, y1 = frame.backdrop_m
     top = frame.ceiling_height_m or height
     for axis, position in ((AXIS_X, x0), (AXIS_X, x1), (AXIS_Y, y0), (AXIS_Y, y1)):

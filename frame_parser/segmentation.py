@@ -143,7 +143,7 @@ def triangulate(vertices_px: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     w, h = size
     subdiv = cv2.Subdiv2D((0, 0, w, h))
     subdiv.insert(vertices_px.astype(np.float32))
-    corners = subdiv.getTriangleList().reshape(-1, 3, 2)
+    corners = np.asarray(subdiv.getTriangleList(), np.float32).reshape(-1, 3, 2)  # () when the points are collinear
     inside = np.all((corners[..., 0] >= 0) & (corners[..., 0] <= w - 1) & (corners[..., 1] >= 0)
                     & (corners[..., 1] <= h - 1), axis=1)
     corners = np.round(corners[inside]).astype(np.int64)

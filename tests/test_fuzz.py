@@ -350,13 +350,11 @@ def test_parse_frame_on_any_image_size_and_camera(w, h, f, a, b, seed):
         assert parse.ok or parse.reason
 
 
-@pytest.mark.xfail(strict=True, raises=AttributeError, reason=(
-    "frame_parser.segmentation.triangulate on a one-pixel-wide image: cv2.Subdiv2D((0, 0, 1, h)).getTriangleList() "
-    "returns an empty tuple, and tuple.reshape raises AttributeError (segmentation.py, triangulate); RGBDFrame now "
-    "refuses frames under 2 x 2 pixels, so parse_frame never gets there"))
 @pytest.mark.parametrize("shape", [(48, 1, 3), (1, 64, 3)])
 def test_segment_on_a_one_pixel_wide_image(shape):
+    """Collinear vertices: cv2.Subdiv2D yields no triangles (an empty tuple, once a crash); one region."""
     from frame_parser.config import SegmentationConfig
     from frame_parser.segmentation import segment
 
-    segment(np.full(shape, 100, np.uint8), SegmentationConfig())
+    result = segment(np.full(shape, 100, np.uint8), SegmentationConfig())
+    assert result.labels.shape == shape[:2]

@@ -21,8 +21,8 @@ from mapper.sources.synthetic.writer import write_simulation
 SPECS = Path(__file__).resolve().parents[1] / "datasets" / "synthetic"
 # (spec, views): measured at this commit (mean pixel accuracy, fully correct of 8)
 FLOORS = {
-    "office_corridor.toml": (0.88, 4),   # reached 0.903, 5
-    "two_rooms.toml": (0.92, 4),         # reached 0.944, 5
+    "office_corridor.toml": (0.91, 5),   # reached 0.933, 6 (9e82382; 0.903, 5 before 3325aa1)
+    "two_rooms.toml": (0.95, 5),         # reached 0.970, 6 (9e82382; 0.944, 5 before 3325aa1)
 }
 
 

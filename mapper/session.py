@@ -10,6 +10,7 @@ placed with odometry alone (no graph), so that a run shows what the graph buys.
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 
@@ -22,7 +23,9 @@ from mapper.keyframe_parsing import KeyframeParser
 from mapper.observe import KeyframeObservation
 from mapper.odometry import RGBDOdometry, is_keyframe, motion_since
 from mapper.plan import FloorPlan, WallEvidence, build_plan
-from mapper.sources.base import FrameSource
+from mapper.sources.base import FrameSource, SkippedFrame
+
+log = logging.getLogger(__name__)
 
 POSES = ("odometry", "gt")
 
@@ -199,8 +202,10 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                     doubt = mapper.association.doubt_keyframes
             else:
                 gt = source.ground_truth_pose(frame.index)
-                if gt is None:  # no ground truth for this frame: carry the last motion
-                    gt = previous_gt if previous_gt is not None else np.eye(4)
+                if gt is None:  # no place in the map: carrying the last pose over it would misplace its walls
+                    log.warning("skipping frame %06d: no ground-truth pose", frame.index)
+                    source.skipped.append(SkippedFrame(frame.index, "no ground-truth pose"))
+                    continue
                 odom = gt if previous_gt is None else odom @ (np.linalg.inv(previous_gt) @ gt)
                 previous_gt = gt
             timings["odometry"].append(1000.0 * (time.perf_counter() - started))

@@ -443,3 +443,23 @@ def test_odometry_keeps_the_answer_two_starts_agree_on_when_a_turn_starts():
             relative = np.linalg.inv(source.ground_truth_pose(index - 1)) @ source.ground_truth_pose(index)
             errors[index] = np.linalg.norm((np.linalg.inv(relative) @ step.previous_from_current)[:3, 3])
     assert max(errors[k] for k in range(426, 431)) < 0.02  # reached 0.4 mm; nearer-the-prediction: 98-155 mm
+
+
+def test_mapping_with_ground_truth_poses_skips_frames_that_have_none():
+    """A gap in the ground truth: those frames are skipped and counted, not placed at the last known pose."""
+    import dataclasses
+
+    from mapper.config import Config
+    from mapper.session import map_sequence
+    from tests.conftest import synthetic_source
+
+    source = synthetic_source("two_rooms.toml", 24, views="tour")
+    known = source.ground_truth_pose
+    source.ground_truth_pose = lambda index: None if 8 <= index < 12 else known(index)
+    base = Config()
+    config = dataclasses.replace(base, mapper=dataclasses.replace(base.mapper, parse_workers=0))
+    result = map_sequence(source, config, "gt", every=2)
+    assert [i for i in result.frame_indices if 8 <= i < 12] == []
+    assert [s.index for s in source.skipped] == [8, 10] and "no ground-truth pose" in source.skipped[0].reason
+    for index, pose in zip(result.frame_indices, result.world_from_camera):  # every frame placed where it was
+        assert np.linalg.norm(pose[:3, 3] - (result.world_from_camera[0] @ np.linalg.inv(known(0)) @ known(index))[:3, 3]) < 0.01

@@ -850,3 +850,17 @@ def test_mcap_float_depth_in_millimetres_is_one_error_that_says_so(tmp_path, cap
     assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
     assert "mm.mcap: depth implausible" in result.stderr and "median 2000.00 m" in result.stderr
     assert "at 1000 per metre it would be 2.00 m: the depth topic's encoding (32FC1)" in result.stderr
+
+
+def test_a_tum_folder_missing_a_list_is_an_error_not_a_redwood_folder(tmp_path):
+    """Without rgb.txt a TUM folder's rgb/ and depth/ look like a Redwood recording: read so, it would map at
+    index / 30 s with no ground truth, silently. It is one line instead."""
+    from tests.conftest import make_tum
+
+    for name in ("rgb.txt", "depth.txt"):
+        folder = make_tum(tmp_path / name, n=3)
+        (folder / name).unlink()
+        result = subprocess.run([sys.executable, "-m", "mapper.cli.main", "info", str(folder)], capture_output=True,
+                                text=True)
+        assert result.returncode == 2 and f"without {name}" in result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1

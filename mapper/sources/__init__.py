@@ -62,6 +62,11 @@ def open_source(path: str | Path, camera: str | Path | None = None, config=None,
 
     if is_tum_folder(path):
         return TumSource.open(path, camera, config)
+    lists = [name for name in ("rgb.txt", "depth.txt") if (path / name).is_file()]
+    if lists or (path / "groundtruth.txt").is_file():  # a TUM folder with a list missing, not a Redwood one
+        missing = [name for name in ("rgb.txt", "depth.txt") if name not in lists]
+        raise InputError(f"{path}: a TUM folder without {' and '.join(missing)} (or give associations.txt); "
+                         "read as image folders it would lose its timestamps and ground truth")
     if is_redwood_folder(path):
         return RedwoodSource.open(path, camera, config)
     raise InputError(

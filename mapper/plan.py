@@ -370,6 +370,12 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
     free = np.zeros((size[1], size[0]), np.uint8)
     for polygon in points:
         cv2.fillPoly(free, [to_px(polygon)], 1)
+    if segment_points:  # no room reaches past the outermost walls (floor seen through a window or a gap)
+        walls_xy = np.concatenate(segment_points)
+        lo, hi = to_px(walls_xy.min(axis=0) - config.seal_m), to_px(walls_xy.max(axis=0) + config.seal_m)
+        inside = np.zeros_like(free)
+        inside[max(lo[1], 0):hi[1] + 1, max(lo[0], 0):hi[0] + 1] = 1
+        free &= inside
     barrier = np.zeros_like(free)
     for pts in segment_points:
         # Each wall reaches a little past its ends, so that a corner missed by a few centimetres still seals.

@@ -463,3 +463,18 @@ def test_mapping_with_ground_truth_poses_skips_frames_that_have_none():
     assert [s.index for s in source.skipped] == [8, 10] and "no ground-truth pose" in source.skipped[0].reason
     for index, pose in zip(result.frame_indices, result.world_from_camera):  # every frame placed where it was
         assert np.linalg.norm(pose[:3, 3] - (result.world_from_camera[0] @ np.linalg.inv(known(0)) @ known(index))[:3, 3]) < 0.01
+
+
+def test_a_room_does_not_reach_past_the_outermost_walls():
+    """Floor seen through a gap in an outer wall (an unmapped stretch, a window) stays out of the room."""
+    def evidence(j, axis, sign, coordinate, stretches):
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5)
+
+    walls = [evidence(0, 0, 1.0, 0.0, [[0.0, 1.0], [3.0, 4.0]]),  # x = 0, a 2 m stretch never mapped
+             evidence(1, 0, -1.0, 6.0, [[0.0, 4.0]]),
+             evidence(2, 1, 1.0, 0.0, [[0.0, 6.0]]), evidence(3, 1, -1.0, 4.0, [[0.0, 6.0]])]
+    fan = np.array([[5.0, 2.0], [6.0, 0.0], [0.0, 0.0], [-3.0, 1.0], [-3.0, 3.0], [0.0, 4.0], [6.0, 4.0]])
+    plan = build_plan(walls, [fan] * 3, [(np.array([5.0, 2.0]), None)] * 3, AssociationConfig(), PlanConfig())
+    assert len(plan.rooms) == 1
+    polygon = np.array(plan.rooms[0].polygon)
+    assert polygon[:, 0].min() > -0.35 and abs(plan.rooms[0].area_m2 - 24.0) < 1.5

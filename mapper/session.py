@@ -109,7 +109,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     corrections = {"turned": 0, "moved": 0, "merged": 0}
     held: dict = {}  # keyframe -> its frame, until parsed (only for a recorder)
     submitted = 0  # keyframes sent to the parser
-    fingerprint = start = None
+    fingerprint, start = None, 0  # start: the first frame index read (after a checkpoint's last frame)
     if checkpoint_dir is not None or resume_from is not None:
         from mapper import checkpoint
 
@@ -126,20 +126,16 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         start = frame_indices[-1] + every
 
     def save_checkpoint() -> None:
-        values = locals_of_loop()
-        state = {name: values[name] for name in _LOOP_STATE}
+        state = {"landmarks": landmarks, "observations": observations, "timings": timings,
+                 "frame_indices": frame_indices, "stamps": stamps, "anchors": anchors,
+                 "odometry_poses": odometry_poses, "keyframes": keyframes, "odom": odom, "keyframe_odom": keyframe_odom,
+                 "last_key": last_key, "previous_gt": previous_gt, "lost": lost,
+                 "lost_since_keyframe": lost_since_keyframe, "doubt": doubt, "world_from_odom": world_from_odom,
+                 "failures": failures, "graph_odom": graph_odom, "heights": heights, "corrections": corrections,
+                 "submitted": submitted}  # every name of _LOOP_STATE, which the resume above unpacks
         state.update(fingerprint=fingerprint, graph_journal=graph.journal, skipped=list(source.skipped),
                      odometry=None if odometry is None else odometry.state())
         checkpoint.save_checkpoint(checkpoint_dir, state)
-
-    def locals_of_loop() -> dict:
-        return {"landmarks": landmarks, "observations": observations, "timings": timings,
-                "frame_indices": frame_indices, "stamps": stamps, "anchors": anchors,
-                "odometry_poses": odometry_poses, "keyframes": keyframes, "odom": odom, "keyframe_odom": keyframe_odom,
-                "last_key": last_key, "previous_gt": previous_gt, "lost": lost,
-                "lost_since_keyframe": lost_since_keyframe, "doubt": doubt, "world_from_odom": world_from_odom,
-                "failures": failures, "graph_odom": graph_odom, "heights": heights, "corrections": corrections,
-                "submitted": submitted}
 
     def add_keyframe(k: int, result) -> bool:
         """Put parsed keyframe ``k`` in the graph; False when the map has not started and ``k`` has no floor."""
@@ -191,7 +187,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
 
     with KeyframeParser(config, mapper.parse_workers, mapper.parse_queue, stages=recorder is not None) as parser:
         remaining = None if limit is None else limit - len(frame_indices)
-        for frame in source.frames(every=every, limit=remaining, start=start or 0):
+        for frame in source.frames(every=every, limit=remaining, start=start):
             started = time.perf_counter()
             if odometry is not None:
                 step = odometry.track(frame)

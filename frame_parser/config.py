@@ -153,7 +153,8 @@ class WallsConfig:
     """Sec. II-D: which aligned planes are walls, and their contiguous segments."""
 
     min_height_m: float = 0.8
-    """Vertical extent of a wall's points, m (tall cabinets and partitions pass; desks do not)."""
+    """Vertical extent of a wall's points, m (tall cabinets and partitions pass; desks do not), unless
+    its pixels span the image from top to bottom (a wall the camera stands close to; ours)."""
     min_top_m: float = 1.2
     """A wall's points reach at least this high above the floor, m."""
     min_width_m: float = 0.1
@@ -204,6 +205,11 @@ class LayoutConfig:
     measured the wall, so it is not there (an opening looked through into the distance)."""
     discontinuity_penalty: float = 0.03
     """Transition cost between neighbouring intervals whose walls do not meet (the paper's 0.03)."""
+    observed_break_weight: float = 0.3
+    """... times this where the nearer of the two walls is seen to end at the junction (an end of
+    one of its segments): the break is observed, not guessed (ours; 1 = the paper)."""
+    observed_break_mode: str = "nearer"
+    """Which wall's observed end counts: 'nearer' or 'either'."""
     meet_tolerance_m: float = 0.1
     """Two walls meet at a junction when their ranges there differ by less than this, m ..."""
     meet_tolerance_rel: float = 0.03

@@ -12,7 +12,10 @@
    instead of rasterizing one polygon per (interval, wall).
 3. The transition cost e_i(j, k) is the paper's 0.03 when walls j and k do
    not meet at the junction (a depth discontinuity), 0 when they do (a corner,
-   or the same wall).
+   or the same wall). Ours: where the nearer of the two is seen to end at the
+   junction (an end of one of its segments, a door jamb or a wall's edge),
+   the break is observed rather than guessed and costs
+   ``observed_break_weight`` times as much (0.3; 1 restores the paper).
 4. O(l) = sum_i f_i(l_i) + e_i(l_i, l_{i-1}) (eq. 1) is minimized exactly:
    D[i, j] = min_k f_i(j) + e_i(j, k) + D[i-1, k] (eq. 2), O(n_i n_w^2).
 
@@ -190,8 +193,12 @@ def measurable_walls(rays_m: np.ndarray, t: np.ndarray, walls: WallSet, sensor: 
     return (t >= near) & (t <= far) & facing
 
 
-def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig) -> np.ndarray:
-    """(n_i, n_w, n_w) e_i(j, k): 0 where walls j and k meet at the junction before interval i."""
+def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig,
+                     tolerance_rad: float = np.radians(0.35)) -> np.ndarray:
+    """(n_i, n_w, n_w) e_i(j, k): 0 where walls j and k meet at the junction before interval i.
+
+    ``tolerance_rad``: a segment end this close to a junction lies at it (the intervals' merge width).
+    """
     n_i, n_w = intervals.n_intervals, len(walls.walls)
     directions = intervals.direction(intervals.edges_rad[:-1])  # junction angles, (n_i, 2)
     ranges = np.empty((n_i, n_w))
@@ -205,7 +212,36 @@ def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig)
     tolerance = np.maximum(config.meet_tolerance_m, config.meet_tolerance_rel * np.minimum(ranges[:, :, None], ranges[:, None, :]))
     meet = gap < tolerance
     meet |= np.eye(n_w, dtype=bool)[None]
-    return np.where(meet, 0.0, config.discontinuity_penalty)
+    penalty = np.full((n_i, n_w, n_w), config.discontinuity_penalty)
+    if config.observed_break_weight != 1.0:
+        ends = observed_ends(intervals, walls, tolerance_rad)  # (n_i, n_w)
+        if config.observed_break_mode == "either":
+            evidence = ends[:, :, None] | ends[:, None, :]
+        elif config.observed_break_mode != "nearer":
+            raise ValueError(f"layout.observed_break_mode must be 'nearer' or 'either', got {config.observed_break_mode!r}")
+        else:
+            nearer_is_j = ranges[:, :, None] <= ranges[:, None, :]
+            evidence = np.where(nearer_is_j, ends[:, :, None], ends[:, None, :])
+        penalty = np.where(evidence, config.discontinuity_penalty * config.observed_break_weight, penalty)
+    return np.where(meet, 0.0, penalty)
+
+
+def observed_ends(intervals: Intervals, walls: WallSet, tolerance_rad: float) -> np.ndarray:
+    """(n_i, n_w) bool: an end of one of wall j's segments lies at the junction before interval i."""
+    junctions = intervals.edges_rad[:-1]
+    out = np.zeros((len(junctions), len(walls.walls)), bool)
+    for j, wall in enumerate(walls.walls):
+        if not wall.segments_m:
+            continue
+        points = np.zeros((2 * len(wall.segments_m), 2))
+        points[:, wall.axis] = wall.position_m
+        points[:, 1 - wall.axis] = np.ravel(wall.segments_m)
+        ahead = points @ intervals.forward_m > 1e-6
+        if not ahead.any():
+            continue
+        angles = intervals.angle(points[ahead])
+        out[:, j] = (np.abs(junctions[:, None] - angles[None]) < tolerance_rad).any(axis=1)
+    return out
 
 
 def solve_chain(costs: np.ndarray, transitions: np.ndarray) -> tuple[np.ndarray, float]:

@@ -3,7 +3,8 @@
 A wall is an extended plane whose normal lies along the Manhattan x or y
 axis and whose points have an appropriate horizontal and vertical extent
 (they need not reach floor or ceiling: tall cabinets and office partitions
-count). Walls are infinite planes x = c or y = c in the Manhattan frame;
+count; a wall so near that the image shows less than the minimum height of
+it counts when it fills the image from top to bottom). Walls are infinite planes x = c or y = c in the Manhattan frame;
 their *segments* are the contiguous stretches of the wall actually observed
 (a wall may stop and start, occluded or broken by a doorway). The four
 backdrop walls of Sec. II-C are appended, with no segments.
@@ -135,12 +136,14 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         z0, z1 = np.percentile(coords[:, 2] + height, [2, 98])
         run = coords[:, 1 - axis]
         r0, r1 = np.percentile(run, [1, 99])
-        if z1 - z0 < config.min_height_m or z1 < config.min_top_m or r1 - r0 < config.min_width_m:
+        if z1 < config.min_top_m or r1 - r0 < config.min_width_m:
             continue
-        position = float(np.median(coords[:, axis]))
         mask = np.zeros(h * w, bool)
         mask[np.concatenate([p[3] for p in group])] = True
         mask = mask.reshape(h, w)
+        if z1 - z0 < config.min_height_m and not spans_image_height(mask):
+            continue
+        position = float(np.median(coords[:, axis]))
         if free_top_fraction(mask, depth_m, points_c, rotation, axis, position, config) > config.max_free_top_fraction:
             continue
         segments = wall_segments(run, config, weight=step)
@@ -225,3 +228,14 @@ def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_c: np.ndarra
     behind = (depth > 0) & (depth > plane_depth + config.free_top_margin_m) & (plane_depth > 0)
     free = behind.mean(axis=0) > 0.5
     return float(free.sum() / len(columns))
+
+
+def spans_image_height(mask: np.ndarray, border_px: int = 3) -> bool:
+    """The plane's pixels run from the image's top rows to its bottom rows in some column.
+
+    A wall the camera stands close to shows less than ``min_height_m`` of itself: the image,
+    not the wall, bounds its height (ours).
+    """
+    top = mask[:border_px].any(axis=0)
+    bottom = mask[-border_px:].any(axis=0)
+    return bool((top & bottom).any())

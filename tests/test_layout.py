@@ -97,3 +97,46 @@ def test_a_frame_without_depth_is_a_result_not_a_crash():
     parse = parse_frame(frame, ParserConfig())
     assert not parse.ok and "no planes" in parse.reason
     assert np.all(parse.layout_labels == 0)
+
+
+def _two_parallel_walls(near_end_m: float):
+    """A near wall y = 2 ending at x = near_end_m and a far wall y = 4 behind it, camera at the origin."""
+    from frame_parser.intervals import Intervals
+    from frame_parser.walls import Wall, WallSet
+
+    near = Wall(0, 1, 2.0, ((-3.0, near_end_m),), False, (), (0.0, 2.5), 1000)
+    far = Wall(1, 1, 4.0, ((0.5, 3.0),), False, (), (0.0, 2.5), 1000)
+    forward, right = np.array([0.0, 1.0]), np.array([1.0, 0.0])
+    junction = np.arctan2(near_end_m, 2.0)
+    edges = np.array([-0.6, junction, 0.6])
+    return Intervals(edges, forward, right, (-0.6, 0.6)), WallSet((near, far), np.zeros((1, 1), np.int32))
+
+
+def test_a_break_where_the_nearer_wall_is_seen_to_end_costs_less():
+    from frame_parser.config import LayoutConfig
+    from frame_parser.layout import transition_costs
+
+    intervals, walls = _two_parallel_walls(0.2)  # the near wall's segment ends at the junction
+    paper = transition_costs(intervals, walls, LayoutConfig(observed_break_weight=1.0))
+    ours = transition_costs(intervals, walls, LayoutConfig(observed_break_weight=0.3))
+    assert paper[1, 0, 1] == pytest.approx(0.03) and paper[1, 1, 0] == pytest.approx(0.03)
+    assert ours[1, 0, 1] == pytest.approx(0.009) and ours[1, 1, 0] == pytest.approx(0.009)
+    assert ours[1, 0, 0] == 0.0
+    # The far wall's end is no evidence of a break in the near one ('nearer'), but counts for 'either'.
+    intervals, walls = _two_parallel_walls(0.9)
+    far_end = np.arctan2(0.5, 4.0)
+    intervals = type(intervals)(np.array([-0.6, far_end, 0.6]), intervals.forward_m, intervals.right_m, (-0.6, 0.6))
+    assert transition_costs(intervals, walls, LayoutConfig())[1, 0, 1] == pytest.approx(0.03)
+    assert transition_costs(intervals, walls, LayoutConfig(observed_break_mode="either"))[1, 0, 1] == pytest.approx(0.009)
+    with pytest.raises(ValueError, match="observed_break_mode"):
+        transition_costs(intervals, walls, LayoutConfig(observed_break_mode="both"))
+
+
+def test_a_wall_filling_the_image_from_top_to_bottom_is_a_wall_however_little_of_it_shows():
+    from frame_parser.walls import spans_image_height
+
+    mask = np.zeros((48, 64), bool)
+    mask[:, 40:] = True
+    assert spans_image_height(mask)
+    mask[:10] = False  # leaves the image at the bottom only: a desk front seen from above
+    assert not spans_image_height(mask)

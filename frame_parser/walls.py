@@ -5,9 +5,10 @@ axis and whose points have an appropriate horizontal and vertical extent
 (they need not reach floor or ceiling: tall cabinets and office partitions
 count; a wall so near that the image shows less than the minimum height of
 it counts when it fills the image from top to bottom). Walls are infinite
-planes x = c or y = c in the Manhattan frame; their *segments* are the contiguous stretches of the wall actually observed
-(a wall may stop and start, occluded or broken by a doorway). The four
-backdrop walls of Sec. II-C are appended, with no segments.
+planes x = c or y = c in the Manhattan frame; their *segments* are the
+contiguous stretches of the wall actually observed (a wall may stop and
+start, occluded or broken by a doorway). The four backdrop walls of
+Sec. II-C are appended, with no segments.
 """
 
 from __future__ import annotations

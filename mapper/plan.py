@@ -12,7 +12,8 @@ n the unit 2D normal pointing into the space it was seen from.
    is moved onto the intersection (extended or trimmed).
 4. Doors: gaps of door width inside a wall.
 5. Rooms: the floor every keyframe saw (fans from the camera to its layout's
-   walls) rasterized, walls and door gaps drawn across it as barriers; each
+   walls, each ray cut where it crosses a wall of the plan: no floor is seen
+   through a wall) rasterized, walls and door gaps drawn across it as barriers; each
    connected piece of free floor large enough, and outlined mostly by walls,
    is a room, its outline a polygon, its ceiling the median ceiling height seen from inside it.
 """
@@ -351,10 +352,54 @@ def _snap_corners(lines: list, snap_m: float) -> None:
                     piece[0], piece[1] = piece[1], piece[0]
 
 
+def clip_fan(fan_w: np.ndarray, segments_w: np.ndarray, min_distance_m: float = 0.25) -> np.ndarray:
+    """A floor fan with each ray cut where it first crosses a wall segment: no floor is seen through a wall.
+
+    A keyframe's fan runs from its camera to the walls its layout chose; where
+    that layout missed a wall (a wrong interval label, an out-of-range wall
+    capped at the sensor's range) the fan runs on through the wall the map
+    did find, and a room would leak out through the nearest gap. Crossings
+    nearer than ``min_distance_m`` to the camera are ignored: a camera placed
+    a few centimetres behind the wall it stands against must not lose its fan.
+
+    Parameters
+    ----------
+    fan_w : (P, 2) float64
+        World xy; row 0 the camera's foot point, then the far ends of the rays.
+    segments_w : (M, 4) float64
+        Wall segments (x0, y0, x1, y1), world, m.
+
+    Returns
+    -------
+    (P, 2) float64
+    """
+    if len(fan_w) < 2 or len(segments_w) == 0:
+        return fan_w
+    camera = fan_w[0]
+    rays = fan_w[1:] - camera  # (N, 2)
+    start, along = segments_w[:, :2], segments_w[:, 2:] - segments_w[:, :2]  # (M, 2)
+
+    def cross(a, b):
+        return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+    denominator = cross(rays[:, None, :], along[None, :, :])  # (N, M)
+    to_start = (start - camera)[None, :, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = cross(to_start, along[None, :, :]) / denominator  # along the ray, 1 = its far end
+        s = cross(to_start, rays[:, None, :]) / denominator  # along the segment
+    length = np.maximum(np.linalg.norm(rays, axis=1), 1e-9)[:, None]
+    hits = (np.abs(denominator) > 1e-12) & (s >= 0.0) & (s <= 1.0) & (t * length >= min_distance_m) & (t < 1.0)
+    nearest = np.where(hits, t, 1.0).min(axis=1)
+    out = fan_w.copy()
+    out[1:] = camera + rays * nearest[:, None]
+    return out
+
+
 def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
            cameras_w: list[tuple[np.ndarray, float | None]], config: PlanConfig) -> list[PlanRoom]:
-    points = [np.asarray(f, np.float64).reshape(-1, 2) for f in fans_w if len(f) >= 3]
     segment_points = [np.array(s).reshape(2, 2) for w in walls for s in w.segments]
+    segments_w = np.array([pts.ravel() for pts in segment_points]).reshape(-1, 4)
+    points = [clip_fan(np.asarray(f, np.float64).reshape(-1, 2), segments_w) for f in fans_w if len(f) >= 3]
     if not points:
         return []
     everything = np.concatenate(points + segment_points)

@@ -478,3 +478,46 @@ def test_a_room_does_not_reach_past_the_outermost_walls():
     assert len(plan.rooms) == 1
     polygon = np.array(plan.rooms[0].polygon)
     assert polygon[:, 0].min() > -0.35 and abs(plan.rooms[0].area_m2 - 24.0) < 1.5
+
+
+def test_clip_fan_cuts_rays_at_walls_but_not_through_gaps_or_at_the_camera():
+    from mapper.plan import clip_fan
+
+    walls = np.array([[0.0, 4.0, 3.0, 4.0],  # y = 4 from x = 0 to 3; a gap from 3 to 6
+                      [-1.0, 0.1, 1.0, 0.1]])  # 0.1 m behind the camera's foot point: a misplaced camera
+    fan = np.array([[0.0, 0.0], [0.0, 6.0], [6.0, 6.0], [0.0, -2.0]])
+    clipped = clip_fan(fan, walls)
+    assert np.allclose(clipped[0], [0.0, 0.0])
+    assert np.allclose(clipped[1], [0.0, 4.0])  # through the wall: cut on it
+    assert np.allclose(clipped[2], [6.0, 6.0])  # through the gap (crosses y = 4 at x = 4): kept
+    assert np.allclose(clipped[3], [0.0, -2.0])  # does not cross
+    assert np.allclose(clip_fan(np.array([[0.0, 0.0], [0.0, 1.0]]), walls)[1], [0.0, 1.0])  # 0.1 m: ignored
+
+
+def test_floor_seen_through_a_wall_does_not_join_the_room():
+    """A layout that missed a wall runs its fan through it; where the map has that wall, no floor lies behind.
+
+    A 6 x 4 m room with a 2 x 1 m alcove in its top right corner whose left
+    side the map never found: the fan that ran on through the room's top wall
+    would reach the alcove round that missing side and the room would leak
+    into the strip above its top wall.
+    """
+    def evidence(j, axis, sign, coordinate, stretches):
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5)
+
+    walls = [evidence(0, 0, 1.0, 0.0, [[0.0, 4.0]]), evidence(1, 0, -1.0, 6.0, [[0.0, 5.0]]),
+             evidence(2, 1, 1.0, 0.0, [[0.0, 6.0]]), evidence(3, 1, -1.0, 4.0, [[0.0, 4.0]]),
+             evidence(4, 1, -1.0, 5.0, [[4.0, 6.0]])]  # the alcove's far wall; its left side (x = 4) unmapped
+    far = [[x, 5.8] for x in np.linspace(6.0, 0.0, 25)]
+    through = np.array([[2.0, 2.0], [0.0, 0.0], [6.0, 0.0], *far, [0.0, 0.0]])  # one keyframe's layout missed the top wall
+    room = np.array([[2.0, 2.0], [0.0, 0.0], [6.0, 0.0], [6.0, 4.0], [0.0, 4.0], [0.0, 0.0]])
+    alcove = np.array([[5.0, 2.0], [6.0, 2.0], [6.0, 5.0], [4.0, 5.0], [4.0, 4.0]])  # seen through its opening
+    cameras = [(np.array(xy), None) for xy in ([2.0, 2.0], [2.0, 2.0], [2.0, 2.0], [5.0, 2.0])]
+    plan = build_plan(walls, [through, room, room, alcove], cameras, AssociationConfig(), PlanConfig())
+    assert len(plan.rooms) == 1
+    polygon = np.array(plan.rooms[0].polygon)
+    left_of_alcove = polygon[polygon[:, 0] < 3.8]
+    assert left_of_alcove[:, 1].max() < 4.2, polygon  # nothing above the top wall left of the alcove
+    assert polygon[:, 1].max() > 4.8  # the alcove itself, seen through its opening, is the room's
+    assert abs(plan.rooms[0].area_m2 - 26.0) < 1.5
+

@@ -215,6 +215,10 @@ class AssociationConfig:
     slip_deg: float = 3.0
     """A snap larger than this means odometry slipped: the keyframe's link to the previous one is loosened
     (``graph.lost_factor``), degrees."""
+    height_slip_m: float = 0.1
+    """A keyframe's own floor placing its camera farther than this above or below where odometry put it means
+    odometry slipped (a hand-held camera does not jump in height between keyframes): the keyframe is put at
+    the measured height and its link loosened, m (0: off)."""
     max_shift_m: float = 0.8
     """Loop closure: a keyframe may be moved this far to make its walls coincide with landmarks, m (0: off)."""
     inlier_m: float = 0.06

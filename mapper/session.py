@@ -61,8 +61,9 @@ class MapResult:
     parse_failures: list[tuple[int, str]] = field(default_factory=list)
     timings_ms: dict = field(default_factory=dict)
     corrections: dict = field(default_factory=dict)
-    """Keyframes the walls turned back after an odometry slip ('turned') and moved onto known walls ('moved');
-    landmarks merged into an older one they converged onto ('merged')."""
+    """Keyframes the walls turned back after an odometry slip ('turned'), put back at the height their own
+    floor measured ('lifted') and moved onto known walls ('moved'); landmarks merged into an older one they
+    converged onto ('merged')."""
 
 
 def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", every: int = 1,
@@ -106,7 +107,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     failures: list[tuple[int, str]] = []
     graph_odom: dict[int, np.ndarray] = {}
     heights: list[float] = []  # camera heights above the floor measured so far
-    corrections = {"turned": 0, "moved": 0, "merged": 0}
+    corrections = {"turned": 0, "lifted": 0, "moved": 0, "merged": 0}
     held: dict = {}  # keyframe -> its frame, until parsed (only for a recorder)
     submitted = 0  # keyframes sent to the parser
     fingerprint, start = None, 0  # start: the first frame index read (after a checkpoint's last frame)
@@ -161,6 +162,14 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                 link_ok = False  # odometry slipped: the walls place this keyframe, the link barely holds it
                 corrections["turned"] += 1
             guess = snapped
+            floor_w = graph.floor()
+            if floor_w is not None and mapper.association.height_slip_m > 0:
+                height = floor_w[1] + observation.camera_height_m  # where the keyframe's own floor puts it
+                if abs(guess[2, 3] - height) > mapper.association.height_slip_m:
+                    link_ok = False  # a vertical slip (a jolt, a view without depth): the floor places this keyframe
+                    corrections["lifted"] += 1
+                    guess = guess.copy()
+                    guess[2, 3] = height
         if observation is not None:
             observations[k] = observation
             before = guess

@@ -521,3 +521,35 @@ def test_floor_seen_through_a_wall_does_not_join_the_room():
     assert polygon[:, 1].max() > 4.8  # the alcove itself, seen through its opening, is the room's
     assert abs(plan.rooms[0].area_m2 - 26.0) < 1.5
 
+
+def test_a_keyframe_whose_floor_disagrees_with_its_height_is_put_back_at_the_measured_height():
+    """Poses that sink 0.4 m at frame 12 (an odometry slip): the keyframes' own floors lift the camera back."""
+    from mapper.config import Config
+    from mapper.session import map_sequence
+    from tests.conftest import synthetic_source
+
+    source = synthetic_source("two_rooms.toml", 24, views="tour")
+    known = source.ground_truth_pose
+
+    def sunk(index):
+        moved = known(index).copy()
+        moved[2, 3] -= 0.4 if index >= 12 else 0.0
+        return moved
+
+    source.ground_truth_pose = sunk
+    base = Config()
+    graph = dataclasses.replace(base.mapper.graph, gt_link_factor=1.0)  # links as loose as odometry's
+    runs = {}
+    for height_slip_m in (0.1, 0.0):
+        association = dataclasses.replace(base.mapper.association, height_slip_m=height_slip_m)
+        config = dataclasses.replace(base, mapper=dataclasses.replace(base.mapper, parse_workers=0, graph=graph,
+                                                                      association=association))
+        runs[height_slip_m] = map_sequence(source, config, "gt", every=2)
+    for height_slip_m, result in runs.items():
+        first = result.world_from_camera[0] @ np.linalg.inv(known(0))  # world_from_truth
+        errors = [abs((first @ known(index))[2, 3] - pose[2, 3])
+                  for index, pose in zip(result.frame_indices, result.world_from_camera) if index >= 12]
+        if height_slip_m > 0:
+            assert max(errors) < 0.05 and result.corrections["lifted"] >= 1
+        else:
+            assert min(errors) > 0.3 and result.corrections["lifted"] == 0  # without: the slip stays

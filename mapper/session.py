@@ -163,13 +163,17 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                 corrections["turned"] += 1
             guess = snapped
             floor_w = graph.floor()
-            if floor_w is not None and mapper.association.height_slip_m > 0:
-                height = floor_w[1] + observation.camera_height_m  # where the keyframe's own floor puts it
-                if abs(guess[2, 3] - height) > mapper.association.height_slip_m:
-                    link_ok = False  # a vertical slip (a jolt, a view without depth): the floor places this keyframe
+            if floor_w is not None and heights and mapper.association.height_slip_m > 0:
+                measured, guessed = observation.camera_height_m, guess[2, 3] - floor_w[1]  # above the floor, m
+                usual = float(np.median(heights))
+                # A vertical slip (a jolt, a view without depth), unless the "floor" is a desk top: then the
+                # measured height is the odd one out against the height the camera is usually carried at.
+                if abs(guessed - measured) > mapper.association.height_slip_m and \
+                        abs(measured - usual) < abs(guessed - usual):
+                    link_ok = False
                     corrections["lifted"] += 1
                     guess = guess.copy()
-                    guess[2, 3] = height
+                    guess[2, 3] = floor_w[1] + measured
         if observation is not None:
             observations[k] = observation
             before = guess

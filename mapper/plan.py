@@ -399,7 +399,7 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
            cameras_w: list[tuple[np.ndarray, float | None]], config: PlanConfig) -> list[PlanRoom]:
     segment_points = [np.array(s).reshape(2, 2) for w in walls for s in w.segments]
     segments_w = np.array([pts.ravel() for pts in segment_points]).reshape(-1, 4)
-    points = [clip_fan(np.asarray(f, np.float64).reshape(-1, 2), segments_w) for f in fans_w if len(f) >= 3]
+    points = [np.asarray(f, np.float64).reshape(-1, 2) for f in fans_w if len(f) >= 3]
     if not points:
         return []
     everything = np.concatenate(points + segment_points)
@@ -413,8 +413,20 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
         return np.round((np.asarray(xy, np.float64) - origin) / cell).astype(np.int32)
 
     free = np.zeros((size[1], size[0]), np.uint8)
+    # Floor a fan shows behind a wall of the plan counts where several keyframes saw it there: the layout
+    # infers walls behind furniture (and the plan may keep a tall cabinet as a wall), but one keyframe
+    # whose layout missed a real wall would let its room leak out through the nearest gap.
+    through = np.zeros(free.shape, np.int32)
+    unclipped = np.zeros_like(free)
     for polygon in points:
-        cv2.fillPoly(free, [to_px(polygon)], 1)
+        clipped = clip_fan(polygon, segments_w)
+        cv2.fillPoly(free, [to_px(clipped)], 1)
+        if not np.array_equal(clipped, polygon):
+            unclipped[:] = 0
+            cv2.fillPoly(unclipped, [to_px(polygon)], 1)
+            cv2.fillPoly(unclipped, [to_px(clipped)], 0)
+            through += unclipped
+    free |= (through >= max(config.min_through_keyframes, 1)).astype(np.uint8)
     if segment_points:  # no room reaches past the outermost walls (floor seen through a window or a gap)
         walls_xy = np.concatenate(segment_points)
         lo, hi = to_px(walls_xy.min(axis=0) - config.seal_m), to_px(walls_xy.max(axis=0) + config.seal_m)

@@ -553,3 +553,21 @@ def test_a_keyframe_whose_floor_disagrees_with_its_height_is_put_back_at_the_mea
             assert max(errors) < 0.05 and result.corrections["lifted"] >= 1
         else:
             assert min(errors) > 0.3 and result.corrections["lifted"] == 0  # without: the slip stays
+
+
+def test_floor_behind_a_wall_of_the_plan_counts_where_several_keyframes_saw_it_there():
+    """The layout infers walls behind furniture: a cabinet the plan kept as a wall casts no shadow on the room
+    when two keyframes saw the floor behind it, but does when only one did (that one may have missed a wall)."""
+    from mapper.plan import PlanWall, _rooms
+
+    walls = [PlanWall(0, (1.0, 0.0), 0.0, ((0.0, 0.0, 0.0, 4.0),), (0.0, 2.5), 3),
+             PlanWall(1, (-1.0, 0.0), -6.0, ((6.0, 0.0, 6.0, 4.0),), (0.0, 2.5), 3),
+             PlanWall(2, (0.0, 1.0), 0.0, ((0.0, 0.0, 6.0, 0.0),), (0.0, 2.5), 3),
+             PlanWall(3, (0.0, -1.0), -4.0, ((0.0, 4.0, 6.0, 4.0),), (0.0, 2.5), 3),
+             PlanWall(4, (0.0, -1.0), -2.0, ((1.0, 2.0, 2.0, 2.0),), (0.0, 1.9), 3)]  # a cabinet's face
+    fan = np.array([[1.5, 0.5], [0.0, 0.0], [6.0, 0.0], *[[x, 4.0] for x in np.linspace(6.0, 0.0, 25)], [0.0, 0.0]])
+    cameras = [(np.array([1.5, 0.5]), None)] * 2
+    twice = _rooms(walls, [fan, fan], cameras, PlanConfig())
+    once = _rooms(walls, [fan], cameras[:1], PlanConfig())
+    assert len(twice) == 1 and abs(twice[0].area_m2 - 24.0) < 1.0
+    assert len(once) == 1 and once[0].area_m2 < 24.0 - 2.0  # the 3.3 m^2 behind the cabinet, seen once

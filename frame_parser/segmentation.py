@@ -72,17 +72,29 @@ class Segmentation:
         return int(self.region_px.shape[0])
 
 
+_HUE_RAD = np.arange(256, dtype=np.float32) * np.float32(2 * np.pi / 256)
+_HUE_COS, _HUE_SIN = np.cos(_HUE_RAD), np.sin(_HUE_RAD)
+_UNIT = np.arange(256, dtype=np.float32) * np.float32(1 / 255)  # 8-bit value -> [0, 1], as uint8 * float32(1 / 255)
+
+
+def colour_planes(rgb: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8 RGB -> (3, H, W) float32 HSV cone planes S cos H, S sin H, V, in [-1, 1].
+
+    Channel-first (each plane contiguous, for per-channel sums); every value is the
+    same single-precision product as in :func:`colour_embedding`, read from 256-entry tables.
+    """
+    hue, sat, val = cv2.split(cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV_FULL))
+    sat = cv2.LUT(sat, _UNIT)
+    out = np.empty((3, *hue.shape), np.float32)
+    np.multiply(sat, cv2.LUT(hue, _HUE_COS), out=out[0])
+    np.multiply(sat, cv2.LUT(hue, _HUE_SIN), out=out[1])
+    out[2] = cv2.LUT(val, _UNIT)
+    return out
+
+
 def colour_embedding(rgb: np.ndarray) -> np.ndarray:
     """(H, W, 3) uint8 RGB -> (H, W, 3) float32 HSV cone (S cos H, S sin H, V), in [-1, 1]."""
-    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV_FULL)
-    hue = hsv[..., 0]
-    sat = hsv[..., 1] * np.float32(1 / 255)
-    angle = np.arange(256, dtype=np.float32) * np.float32(2 * np.pi / 256)
-    out = np.empty(hsv.shape, np.float32)
-    np.multiply(sat, np.cos(angle)[hue], out=out[..., 0])
-    np.multiply(sat, np.sin(angle)[hue], out=out[..., 1])
-    np.multiply(hsv[..., 2], np.float32(1 / 255), out=out[..., 2])
-    return out
+    return np.ascontiguousarray(np.moveaxis(colour_planes(rgb), 0, -1))
 
 
 def detect_edges(rgb: np.ndarray, config: SegmentationConfig) -> np.ndarray:
@@ -165,17 +177,17 @@ def _signed_area(vertices_px: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 def rasterize(vertices_px: np.ndarray, triangles: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     """(H, W) int32 triangle index of every pixel (pixels on no triangle take a neighbour's)."""
     w, h = size
-    image = np.zeros((h, w), np.int32)
+    image = np.full((h, w), -1, np.int32)  # -1: on no triangle (yet)
     corners = np.round(vertices_px[triangles]).astype(np.int32)
     for k, polygon in enumerate(corners):
-        cv2.fillConvexPoly(image, polygon, k + 1)
+        cv2.fillConvexPoly(image, polygon, k)
     for _ in range(8):
-        missing = image == 0
+        missing = image < 0
         if not missing.any():
-            break
+            return image
         grown = cv2.dilate(image.astype(np.float32), np.ones((3, 3), np.uint8)).astype(np.int32)
         image[missing] = grown[missing]
-    return np.maximum(image - 1, 0)
+    return np.maximum(image, 0)
 
 
 def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
@@ -197,16 +209,16 @@ def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
     triangle_of_pixel = rasterize(vertices, triangles, (w, h))
     n_tri = len(triangles)
 
-    colour = colour_embedding(rgb).reshape(-1, 3).astype(np.float64)
+    colour = colour_planes(rgb).reshape(3, -1)  # (3, H * W) float32; the sums are in float64
     flat = triangle_of_pixel.ravel()
     pixel_count = np.bincount(flat, minlength=n_tri)
-    pixel_colour_sum = np.stack([np.bincount(flat, colour[:, k], minlength=n_tri) for k in range(3)], axis=1)
+    pixel_colour_sum = np.stack([np.bincount(flat, colour[k], minlength=n_tri) for k in range(3)], axis=1)
     area, colour_sum = pixel_count.astype(np.float64), pixel_colour_sum.copy()
     # Slivers that own no pixel take the colour under their centroid.
     empty = area == 0
     if empty.any():
         centroid = np.clip(np.round(vertices[triangles[empty]].mean(axis=1)).astype(int), 0, [w - 1, h - 1])
-        colour_sum[empty] = colour.reshape(h, w, 3)[centroid[:, 1], centroid[:, 0]]
+        colour_sum[empty] = colour[:, centroid[:, 1] * w + centroid[:, 0]].T
         area[empty] = 1.0
 
     # Triangle adjacency: sides shared by two triangles, with length and Canny support.
@@ -343,9 +355,6 @@ def _merge_rounds(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length
     cost is under the threshold are merged all at once (connected components),
     and the costs are recomputed from the merged regions' statistics.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     n = len(area)
     label = np.arange(n)
     size = area.astype(np.float64).copy()
@@ -355,17 +364,17 @@ def _merge_rounds(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length
 
     def merge(edges: np.ndarray) -> None:
         nonlocal a, b, L, E, size, csum, perim, label
-        m = len(size)
-        graph = coo_matrix((np.ones(len(edges)), (a[edges], b[edges])), shape=(m, m))
-        count, component = connected_components(graph, directed=False)
-        inner = component[a] == component[b]
+        count, component = _components(len(size), a[edges], b[edges])
+        component_a, component_b = component[a], component[b]
+        inner = component_a == component_b
         size = np.bincount(component, size, count)
         csum = np.stack([np.bincount(component, csum[:, k], count) for k in range(3)], axis=1)
-        perim = np.bincount(component, perim, count) - 2.0 * np.bincount(component[a[inner]], L[inner], count)
+        perim = np.bincount(component, perim, count) - 2.0 * np.bincount(component_a[inner], L[inner], count)
         label = component[label]
         keep = ~inner
-        a, b, L, E = _aggregate_edges(np.minimum(component[a[keep]], component[b[keep]]),
-                                      np.maximum(component[a[keep]], component[b[keep]]), L[keep], E[keep], count)
+        component_a, component_b = component_a[keep], component_b[keep]
+        a, b, L, E = _aggregate_edges(np.minimum(component_a, component_b), np.maximum(component_a, component_b),
+                                      L[keep], E[keep], count)
 
     def cheapest(cost: np.ndarray, from_mask: np.ndarray) -> np.ndarray:
         """Edge index of each masked region's cheapest edge (ties: all of them)."""
@@ -393,6 +402,38 @@ def _merge_rounds(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length
             break
         merge(picked)
     return label
+
+
+def _components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
+    """Connected components of the graph on ``n`` nodes with edges ``(a[k], b[k])``.
+
+    Returns
+    -------
+    count : int
+    component : (n,) int64
+        Component of each node, numbered in the order of their smallest node
+        (the numbering of ``scipy.sparse.csgraph.connected_components``).
+
+    Every tree is rooted at its smallest node: each pass hooks the larger of two
+    roots joined by an edge under the smaller, then halves paths until every node
+    points at its root; each pass at least halves the number of components that
+    still touch an edge, so a few passes suffice.
+    """
+    parent = np.arange(n)
+    while True:
+        root_a, root_b = parent[a], parent[b]
+        apart = root_a != root_b
+        if not apart.any():
+            break
+        np.minimum.at(parent, np.maximum(root_a[apart], root_b[apart]), np.minimum(root_a[apart], root_b[apart]))
+        while True:
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+    is_root = parent == np.arange(n)
+    number = np.cumsum(is_root) - 1
+    return int(is_root.sum()), number[parent]
 
 
 def _aggregate_edges(a, b, length, edge_length, n):

@@ -154,6 +154,26 @@ def fit_affine_groups(group: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.nda
     return models, ok
 
 
+def _runs_within_band(models: np.ndarray, counts: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.ndarray,
+                      band: float) -> np.ndarray:
+    """(N,) bool |a u + b v + c - w| < band for samples in runs: run g, ``counts[g]`` samples long, has model g.
+
+    Parameters
+    ----------
+    models : (G, 3) float64
+        (a, b, c) of each run; a NaN model admits no sample.
+    counts : (G,) int
+        Run lengths, summing to N.
+    u, v, w : (N,) float64
+    band : float
+    """
+    residual = np.repeat(models[:, 0], counts) * u
+    residual += np.repeat(models[:, 1], counts) * v
+    residual += np.repeat(models[:, 2], counts)
+    residual -= w
+    return np.abs(residual, out=residual) < band
+
+
 def ransac_affine(u: np.ndarray, v: np.ndarray, w: np.ndarray, band: float, iterations: int,
                   rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray] | None:
     """Best affine disparity model of the points by RANSAC, refined on its inliers.
@@ -234,13 +254,15 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     present_s, count_s = np.unique(region_s, return_counts=True)
     for _ in range(2):
         models, fitted = fit_affine_groups(region_s, u_s, v_s, w_s, n_regions, inlier_s)
-        m = np.repeat(models[present_s], count_s, axis=0)
-        inlier_s = np.abs(m[:, 0] * u_s + m[:, 1] * v_s + m[:, 2] - w_s) < band
+        inlier_s = _runs_within_band(models[present_s], count_s, u_s, v_s, w_s, band)
     present = region[starts]  # samples are sorted by region: expand per-region values by repetition
-    m = np.repeat(np.where(fitted[present, None], models[present], np.nan), ends - starts, axis=0)
-    inlier = np.abs(m[:, 0] * u_v + m[:, 1] * v_v + m[:, 2] - w_v) < band  # NaN (no fit) is never an inlier
-    size = np.bincount(region, minlength=n_regions)
-    inlier_count = np.bincount(region, weights=inlier, minlength=n_regions)
+    inlier = _runs_within_band(np.where(fitted[present, None], models[present], np.nan), ends - starts,
+                               u_v, v_v, w_v, band)  # NaN (no fit) is never an inlier
+    size = np.zeros(n_regions, np.int64)
+    size[present] = ends - starts
+    inlier_count = np.zeros(n_regions, np.int64)
+    if len(starts):
+        inlier_count[present] = np.add.reduceat(inlier, starts, dtype=np.int64)
     accepted = fitted & (inlier_count >= np.maximum(config.min_points, config.region_fit_fraction * size))
 
     segment_pixels: list[np.ndarray] = []
@@ -285,8 +307,9 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     for index, members in enumerate(sized):
         pixels = np.concatenate([group_pixels[index], *extra.get(index, [])])
         fit = pixels[::2] if len(pixels) >= 2 * config.min_points else pixels  # every 2nd pixel is plenty
-        model = fit_affine(u_all[fit], v_all[fit], w_all[fit])
-        residual = u_all[fit] * model[0] + v_all[fit] * model[1] + model[2] - w_all[fit]
+        u_fit, v_fit, w_fit = u_all[fit], v_all[fit], w_all[fit]
+        model = fit_affine(u_fit, v_fit, w_fit)
+        residual = u_fit * model[0] + v_fit * model[1] + model[2] - w_fit
         normal, offset = plane_from_model(model)
         planes.append(Plane(normal, offset, model, int(len(pixels)), float(np.sqrt(np.mean(residual**2)))))
         labels[pixels] = index

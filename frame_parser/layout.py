@@ -89,10 +89,9 @@ def wall_depths(rays_m: np.ndarray, walls: WallSet) -> np.ndarray:
     """(n_w, ...) depth t along each ray (z = 1 in the camera frame) to each wall; inf behind."""
     out = np.empty((len(walls.walls), *rays_m.shape[:-1]))
     for j, wall in enumerate(walls.walls):
-        along = rays_m[..., wall.axis]
         with np.errstate(divide="ignore", invalid="ignore"):
-            t = wall.position_m / along
-        out[j] = np.where(t > 1e-6, t, np.inf)
+            np.divide(wall.position_m, rays_m[..., wall.axis], out=out[j])
+        np.copyto(out[j], np.inf, where=~(out[j] > 1e-6))  # behind, parallel (+-inf) or 0 / 0
     return out
 
 
@@ -108,18 +107,30 @@ def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, plane_labels: n
         t = wall_depths(rays_m, walls)  # (n_w, ...)
     valid = depth_m > 0
     observed = np.where(valid, 1.0 / np.where(valid, depth_m, 1.0), np.inf)  # no depth: agrees with nothing
-    with np.errstate(divide="ignore", invalid="ignore"):
-        residual = np.abs(1.0 / t - observed[None])
     # Orientation: a pixel on a fitted plane agrees only with walls of that plane's orientation.
     cos_limit = np.cos(np.radians(config.pixel_normal_deg))
+    agrees = None
     if planes.planes:
         plane_normals_m = np.array([p.normal_c for p in planes.planes]) @ frame.camera_from_manhattan
         wall_normals_m = np.array([wall.normal_m for wall in walls.walls])
         agrees = np.vstack([(plane_normals_m @ wall_normals_m.T > cos_limit),
                             np.ones((1, len(walls.walls)), bool)])  # (P + 1, n_w); row -1: no plane
-        residual = np.where(np.moveaxis(agrees[plane_labels], -1, 0), residual, np.inf)
-    best = np.argmin(residual, axis=0)
-    best_residual = np.take_along_axis(residual, best[None], axis=0)[0]
+    # The first wall of least residual, one wall at a time (argmin's choice on ties).
+    best = np.zeros(np.shape(depth_m), np.int32)
+    best_residual = None
+    for j in range(len(t)):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            residual = np.divide(1.0, t[j])
+        residual -= observed
+        np.abs(residual, out=residual)
+        if agrees is not None:
+            np.copyto(residual, np.inf, where=~agrees[:, j][plane_labels])
+        if best_residual is None:
+            best_residual = residual
+            continue
+        better = residual < best_residual
+        np.copyto(best, j, where=better)
+        np.copyto(best_residual, residual, where=better)
     return np.where(best_residual < band, best, -1).astype(np.int32)
 
 
@@ -142,9 +153,11 @@ def interval_costs(theta: np.ndarray, inside: np.ndarray, penalty: np.ndarray, i
     """
     n_w, n_i = len(inside), intervals.n_intervals
     interval = np.clip(np.searchsorted(intervals.edges_rad, theta, side="right") - 1, 0, n_i - 1)
-    cell = (np.arange(n_w)[:, None] * n_i + interval[None]).ravel()  # (wall, interval) of each pixel
-    n_in = np.bincount(cell, inside.ravel(), n_w * n_i).reshape(n_w, n_i).T  # (n_i, n_w)
-    against = np.bincount(cell, np.where(inside, penalty, 0.0).ravel(), n_w * n_i).reshape(n_w, n_i).T
+    n_in, against = np.empty((n_i, n_w)), np.empty((n_i, n_w))
+    for j in range(n_w):  # per wall, the pixels inside its quadrilaterals summed per interval
+        cells = interval[inside[j]]
+        n_in[:, j] = np.bincount(cells, minlength=n_i)
+        against[:, j] = np.bincount(cells, penalty[j][inside[j]], minlength=n_i)
     with np.errstate(invalid="ignore", divide="ignore"):
         mismatch = np.where(n_in > 0, against / n_in, 1.0)
     width = np.diff(intervals.edges_rad) / (intervals.fov_rad[1] - intervals.fov_rad[0])
@@ -161,21 +174,24 @@ def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndar
     instead of ``missing_weight`` against j.
     """
     n_w = len(t)
-    agree = best[None] == np.arange(n_w)[:, None]
     if config.cost == "paper":
-        return np.where(agree, 0.0, 1.0)
-    if config.cost != "occlusion":
+        penalty = np.ones(t.shape)
+    elif config.cost != "occlusion":
         raise ValueError(f"layout.cost must be 'paper' or 'occlusion', got {config.cost!r}")
-    with np.errstate(divide="ignore"):
-        predicted = 1.0 / t
-    has_depth = observed_disparity > 0
-    in_front = observed_disparity[None] > predicted + band  # nearer than the wall: an occluder
-    penalty = np.where(in_front, config.front_weight, 1.0)
-    missing = config.missing_weight
-    if measurable is not None:
-        missing = np.where(measurable, config.missing_in_range_weight, config.missing_weight)
-    penalty = np.where(has_depth[None], penalty, missing)
-    return np.where(agree, 0.0, penalty)
+    else:
+        with np.errstate(divide="ignore"):
+            limit = np.divide(1.0, t)  # the wall's predicted disparity
+        limit += band
+        penalty = np.where(observed_disparity[None] > limit, config.front_weight, 1.0)  # nearer: an occluder
+        no_depth = np.flatnonzero(~(observed_disparity > 0))
+        if measurable is None:
+            penalty[:, no_depth] = config.missing_weight
+        else:
+            penalty[:, no_depth] = np.where(measurable[:, no_depth], config.missing_in_range_weight,
+                                            config.missing_weight)
+    on_wall = np.flatnonzero((best >= 0) & (best < n_w))
+    penalty[best[on_wall], on_wall] = 0.0  # the pixel's own best wall
+    return penalty
 
 
 def measurable_walls(rays_m: np.ndarray, t: np.ndarray, walls: WallSet, sensor: SensorConfig) -> np.ndarray:
@@ -187,10 +203,14 @@ def measurable_walls(rays_m: np.ndarray, t: np.ndarray, walls: WallSet, sensor: 
     the sensor looked through into the distance), not an accident of range.
     """
     near, far = sensor.min_range_m, sensor.max_range_m - sensor.dropout_ramp_m
-    norms = np.linalg.norm(rays_m, axis=1)
+    x, y, z = rays_m[:, 0], rays_m[:, 1], rays_m[:, 2]
+    norms = np.sqrt(x * x + y * y + z * z)  # np.linalg.norm's sum, in its order
     cos_grazing = np.cos(np.radians(sensor.grazing_angle_deg))
-    facing = np.stack([np.abs(rays_m[:, wall.axis]) / norms > cos_grazing for wall in walls.walls])
-    return (t >= near) & (t <= far) & facing
+    facing_axis = [np.abs(rays_m[:, axis]) / norms > cos_grazing for axis in (0, 1)]
+    out = t >= near
+    out &= t <= far
+    out &= np.stack([facing_axis[wall.axis] for wall in walls.walls])
+    return out
 
 
 def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig,
@@ -299,8 +319,11 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     sampled_rays = sampled_rays.reshape(-1, 3)
     theta = ray_angles(sampled_rays, intervals.forward_m, intervals.right_m)
     t = t_image.reshape(len(walls.walls), -1)  # (n_w, N)
-    height = frame.camera_height_m + t * sampled_rays[:, 2][None]
-    inside = np.isfinite(t) & (height >= 0.0) & (height <= ceiling)
+    height = t * sampled_rays[:, 2][None]
+    height += frame.camera_height_m
+    inside = np.isfinite(t)
+    inside &= height >= 0.0
+    inside &= height <= ceiling
     sampled_depth = sampled_depth.ravel().astype(np.float64)
     observed = np.where(sampled_depth > 0, 1.0 / np.where(sampled_depth > 0, sampled_depth, 1.0), 0.0)
     penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config,

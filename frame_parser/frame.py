@@ -91,8 +91,11 @@ class CameraIntrinsics:
         if depth_m.shape != (self.height, self.width):
             raise InputError(f"depth_m: expected {(self.height, self.width)}, got {depth_m.shape}")
         x_n, y_n = self.normalized_grid()
-        z = depth_m.astype(np.float64)
-        return np.stack([x_n * z, y_n * z, z], axis=-1)
+        points_c = np.empty((self.height, self.width, 3))
+        np.multiply(x_n, depth_m, out=points_c[..., 0])  # in float64, as x_n * depth_m.astype(float64)
+        np.multiply(y_n, depth_m, out=points_c[..., 1])
+        points_c[..., 2] = depth_m
+        return points_c
 
     def to_dict(self) -> dict:
         """Plain-number form, as in ``camera.json`` (without a depth scale)."""

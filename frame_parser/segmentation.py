@@ -77,16 +77,17 @@ _HUE_COS, _HUE_SIN = np.cos(_HUE_RAD), np.sin(_HUE_RAD)
 _UNIT = np.arange(256, dtype=np.float32) * np.float32(1 / 255)  # 8-bit value -> [0, 1], as uint8 * float32(1 / 255)
 
 
-def colour_planes(rgb: np.ndarray) -> np.ndarray:
-    """(H, W, 3) uint8 RGB -> (3, H, W) float32 HSV cone planes S cos H, S sin H, V, in [-1, 1].
+def colour_planes(rgb: np.ndarray, dtype=np.float32) -> np.ndarray:
+    """(H, W, 3) uint8 RGB -> (3, H, W) HSV cone planes S cos H, S sin H, V, in [-1, 1].
 
     Channel-first (each plane contiguous, for per-channel sums); every value is the
-    same single-precision product as in :func:`colour_embedding`, read from 256-entry tables.
+    same single-precision product as in :func:`colour_embedding`, read from 256-entry
+    tables, and stored as ``dtype`` (float64: ready for ``np.bincount`` weights).
     """
     hue, sat, val = cv2.split(cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV_FULL))
     sat = cv2.LUT(sat, _UNIT)
-    out = np.empty((3, *hue.shape), np.float32)
-    np.multiply(sat, cv2.LUT(hue, _HUE_COS), out=out[0])
+    out = np.empty((3, *hue.shape), dtype)
+    np.multiply(sat, cv2.LUT(hue, _HUE_COS), out=out[0])  # a float32 product (the loop follows the inputs)
     np.multiply(sat, cv2.LUT(hue, _HUE_SIN), out=out[1])
     out[2] = cv2.LUT(val, _UNIT)
     return out
@@ -209,7 +210,7 @@ def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
     triangle_of_pixel = rasterize(vertices, triangles, (w, h))
     n_tri = len(triangles)
 
-    colour = colour_planes(rgb).reshape(3, -1)  # (3, H * W) float32; the sums are in float64
+    colour = colour_planes(rgb, np.float64).reshape(3, -1)  # (3, H * W)
     flat = triangle_of_pixel.ravel()
     pixel_count = np.bincount(flat, minlength=n_tri)
     pixel_colour_sum = np.stack([np.bincount(flat, colour[k], minlength=n_tri) for k in range(3)], axis=1)

@@ -72,10 +72,13 @@ def horizontal_axes(camera_from_manhattan: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def pixel_rays(intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarray, stride: int = 1,
-               dtype=np.float64) -> np.ndarray:
-    """(H', W', 3) ray of every ``stride``-th pixel (z = 1 in the camera), Manhattan frame."""
+               dtype=np.float64, rows: slice = slice(None)) -> np.ndarray:
+    """(H', W', 3) ray of every ``stride``-th pixel (z = 1 in the camera), Manhattan frame.
+
+    ``rows`` selects a band of those rows (the rays of the band, the same values as in the whole).
+    """
     x_n, y_n = intrinsics.normalized_grid()
-    u, v = x_n[0, ::stride].astype(dtype), y_n[::stride, 0].astype(dtype)
+    u, v = x_n[0, ::stride].astype(dtype), y_n[::stride, 0][rows].astype(dtype)
     rotation = camera_from_manhattan.astype(dtype)
     rays_m = np.empty((len(v), len(u), 3), dtype)
     for k in range(3):  # (x_n, y_n, 1) @ R, separable in the row and the column

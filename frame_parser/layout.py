@@ -179,10 +179,12 @@ def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndar
     elif config.cost != "occlusion":
         raise ValueError(f"layout.cost must be 'paper' or 'occlusion', got {config.cost!r}")
     else:
-        with np.errstate(divide="ignore"):
-            limit = np.divide(1.0, t)  # the wall's predicted disparity
-        limit += band
-        penalty = np.where(observed_disparity[None] > limit, config.front_weight, 1.0)  # nearer: an occluder
+        penalty = np.ones(t.shape)
+        for j in range(n_w):
+            with np.errstate(divide="ignore"):
+                limit = np.divide(1.0, t[j])  # the wall's predicted disparity
+            limit += band
+            np.copyto(penalty[j], config.front_weight, where=observed_disparity > limit)  # nearer: an occluder
         no_depth = np.flatnonzero(~(observed_disparity > 0))
         if measurable is None:
             penalty[:, no_depth] = config.missing_weight
@@ -319,11 +321,13 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     sampled_rays = sampled_rays.reshape(-1, 3)
     theta = ray_angles(sampled_rays, intervals.forward_m, intervals.right_m)
     t = t_image.reshape(len(walls.walls), -1)  # (n_w, N)
-    height = t * sampled_rays[:, 2][None]
-    height += frame.camera_height_m
     inside = np.isfinite(t)
-    inside &= height >= 0.0
-    inside &= height <= ceiling
+    ray_z = np.ascontiguousarray(sampled_rays[:, 2])
+    for j in range(len(t)):  # wall by wall, so that no (n_w, N) heights are held
+        height = t[j] * ray_z
+        height += frame.camera_height_m
+        inside[j] &= height >= 0.0
+        inside[j] &= height <= ceiling
     sampled_depth = sampled_depth.ravel().astype(np.float64)
     observed = np.where(sampled_depth > 0, 1.0 / np.where(sampled_depth > 0, sampled_depth, 1.0), 0.0)
     penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config,
@@ -362,27 +366,37 @@ def render_layout(intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: Wa
     depth = np.zeros((h, w), np.float32)
     if not layout.spans:
         return labels, depth
-    rays_m = pixel_rays(intrinsics, frame.camera_from_manhattan, dtype=np.float32)  # every pixel: single precision
-    theta = ray_angles(rays_m, intervals.forward_m.astype(np.float32), intervals.right_m.astype(np.float32))
     starts = np.array([s[0] for s in layout.spans])
-    span = np.clip(np.searchsorted(starts, theta, side="right") - 1, 0, len(starts) - 1)
-    wall_of_pixel = np.array([s[2] for s in layout.spans])[span]
-    position = np.array([wall.position_m for wall in walls.walls], np.float32)[wall_of_pixel]
-    along = np.where(np.array([wall.axis for wall in walls.walls])[wall_of_pixel] == 0, rays_m[..., 0], rays_m[..., 1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_wall = position / along
-    t_wall = np.where(t_wall > 1e-6, t_wall, np.float32(np.inf))
-    height = frame.camera_height_m + t_wall * rays_m[..., 2]
-    on_wall = np.isfinite(t_wall) & (height >= 0.0) & (height <= layout.ceiling_height_m)
-    labels[on_wall] = (10 + wall_of_pixel[on_wall]).astype(np.uint16)
-    depth[on_wall] = t_wall[on_wall]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_floor = -frame.camera_height_m / rays_m[..., 2]
-        t_ceiling = (layout.ceiling_height_m - frame.camera_height_m) / rays_m[..., 2]
-    floor = ~on_wall & (rays_m[..., 2] < 0) & (t_floor > 0) & (t_floor < t_wall)
-    ceiling = ~on_wall & (rays_m[..., 2] > 0) & (t_ceiling > 0) & (t_ceiling < t_wall)
-    labels[floor] = LABEL_FLOOR
-    depth[floor] = t_floor[floor]
-    labels[ceiling] = LABEL_CEILING
-    depth[ceiling] = t_ceiling[ceiling]
+    span_wall = np.array([s[2] for s in layout.spans])
+    span_position = np.array([wall.position_m for wall in walls.walls], np.float32)[span_wall]
+    span_along_x = np.array([wall.axis for wall in walls.walls])[span_wall] == 0
+    forward, right = intervals.forward_m.astype(np.float32), intervals.right_m.astype(np.float32)
+    # Every pixel, in single precision; in bands of rows, so that the temporaries stay small.
+    band_rows = max(1, 16384 // w)
+    for top in range(0, h, band_rows):
+        band = slice(top, min(top + band_rows, h))
+        band_labels, band_depth = labels[band], depth[band]
+        rays_m = pixel_rays(intrinsics, frame.camera_from_manhattan, dtype=np.float32, rows=band)
+        theta = ray_angles(rays_m, forward, right)
+        span = np.zeros(theta.shape, np.intp)  # the last span starting at or before theta (the first if none)
+        for start in starts[1:]:
+            span += theta >= start  # compared in double precision, as by searchsorted
+        wall_of_pixel = span_wall[span]
+        along = np.where(span_along_x[span], rays_m[..., 0], rays_m[..., 1])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_wall = span_position[span] / along
+        t_wall = np.where(t_wall > 1e-6, t_wall, np.float32(np.inf))
+        height = frame.camera_height_m + t_wall * rays_m[..., 2]
+        on_wall = np.isfinite(t_wall) & (height >= 0.0) & (height <= layout.ceiling_height_m)
+        band_labels[on_wall] = (10 + wall_of_pixel[on_wall]).astype(np.uint16)
+        band_depth[on_wall] = t_wall[on_wall]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_floor = -frame.camera_height_m / rays_m[..., 2]
+            t_ceiling = (layout.ceiling_height_m - frame.camera_height_m) / rays_m[..., 2]
+        floor = ~on_wall & (rays_m[..., 2] < 0) & (t_floor > 0) & (t_floor < t_wall)
+        ceiling = ~on_wall & (rays_m[..., 2] > 0) & (t_ceiling > 0) & (t_ceiling < t_wall)
+        band_labels[floor] = LABEL_FLOOR
+        band_depth[floor] = t_floor[floor]
+        band_labels[ceiling] = LABEL_CEILING
+        band_depth[ceiling] = t_ceiling[ceiling]
     return labels, depth

@@ -166,15 +166,15 @@ def _find_floor(planes: PlaneSet, points_c: np.ndarray, h: int, w: int, config: 
     """The largest plane that is roughly horizontal, low in the image, and under the points."""
     image_up = np.array([0.0, -1.0, 0.0])
     cos_tilt = np.cos(np.radians(config.floor_max_tilt_deg))
-    rows = np.arange(h)[:, None]
+    rows = np.arange(h)
     best, best_size = -1, 0
     for k, plane in enumerate(planes.planes):
         if plane.inliers < config.floor_min_fraction * h * w or plane.normal_c @ image_up < cos_tilt:
             continue
         if -plane.offset_m < config.min_camera_height_m:
             continue
-        mask = planes.labels == k
-        mean_row = float((mask * rows).sum() / max(mask.sum(), 1))
+        per_row = np.count_nonzero(planes.labels == k, axis=1)
+        mean_row = float(int(per_row @ rows) / max(int(per_row.sum()), 1))
         if mean_row < 0.4 * h:  # near the bottom of the image
             continue
         height_above = points_c @ plane.normal_c - plane.offset_m

@@ -229,7 +229,7 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     u_img, v_img = intrinsics.normalized_grid()
     valid = (depth_m > config.min_depth_m) & (depth_m < config.max_depth_m)
     disparity = np.zeros((h, w))
-    disparity[valid] = 1.0 / depth_m[valid]
+    np.divide(1.0, depth_m, out=disparity, where=valid)  # in depth_m's precision, stored as float64
     band = max(config.inlier_sigmas * sensor.depth_noise_coeff_per_m, config.min_disparity_band_per_m)
 
     flat_valid = np.flatnonzero(valid.ravel())

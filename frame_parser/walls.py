@@ -106,10 +106,15 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     height = frame.camera_height_m
     step = 2  # wall statistics from every 2nd pixel of a plane (its label mask keeps all of them)
 
-    # Pixels of every plane at once: one sort of the plane labels, then slices.
+    # Pixels of every wall-oriented plane at once: one sort of their labels, then slices.
     flat_labels = planes.labels.ravel()
-    order = np.argsort(flat_labels.astype(np.int16) if len(planes.planes) < 2**15 else flat_labels, kind="stable")
-    bounds = np.searchsorted(flat_labels[order], np.arange(len(planes.planes) + 1))
+    oriented = np.append(np.isin(frame.plane_axis, (AXIS_X, AXIS_Y)), False)  # indexed by label, -1 last
+    order = np.flatnonzero(oriented[flat_labels])
+    labels_in_order = flat_labels[order]
+    sort = np.argsort(labels_in_order.astype(np.int16) if len(planes.planes) < 2**15 else labels_in_order,
+                      kind="stable")  # stable: each plane's pixels stay in raster order
+    order, labels_in_order = order[sort], labels_in_order[sort]
+    bounds = np.searchsorted(labels_in_order, np.arange(len(planes.planes) + 1))
     flat_points_c = points_c.reshape(-1, 3)
     pieces = []  # (axis, position, plane index, pixel indices, coordinates)
     for k in range(len(planes.planes)):

@@ -69,3 +69,19 @@ def test_hue_wraps_in_the_colour_embedding():
 def test_segmentation_is_deterministic():
     rgb = two_tone()
     np.testing.assert_array_equal(segment(rgb, CONFIG).labels, segment(rgb, CONFIG).labels)
+
+
+def test_components_match_scipy_numbering_on_random_graphs():
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from frame_parser.segmentation import _components
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        n = int(rng.integers(1, 60))
+        m = int(rng.integers(0, 2 * n))
+        a, b = rng.integers(0, n, m), rng.integers(0, n, m)
+        count, component = _components(n, a, b)
+        expected_count, expected = connected_components(coo_matrix((np.ones(m), (a, b)), shape=(n, n)), directed=False)
+        assert count == expected_count and np.array_equal(component, expected)

@@ -219,7 +219,8 @@ class AssociationConfig:
     """A keyframe's own floor placing its camera farther than this above or below where odometry put it means
     odometry slipped (a hand-held camera does not jump in height between keyframes): the keyframe is put at
     the measured height and its link loosened, m (0: off). Only when the measured height is nearer the
-    camera's usual height than odometry's is: a desk top taken for the floor must not lift the camera."""
+    camera's usual height than odometry's is; otherwise the "floor" is a desk top (the real floor out of
+    view) and the keyframe's floor measurement is left out."""
     max_shift_m: float = 0.8
     """Loop closure: a keyframe may be moved this far to make its walls coincide with landmarks, m (0: off)."""
     inlier_m: float = 0.06

@@ -62,8 +62,8 @@ class MapResult:
     timings_ms: dict = field(default_factory=dict)
     corrections: dict = field(default_factory=dict)
     """Keyframes the walls turned back after an odometry slip ('turned'), put back at the height their own
-    floor measured ('lifted') and moved onto known walls ('moved'); landmarks merged into an older one they
-    converged onto ('merged')."""
+    floor measured ('lifted'), whose floor was a desk top and was left out ('floor_dropped') and moved onto
+    known walls ('moved'); landmarks merged into an older one they converged onto ('merged')."""
 
 
 def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", every: int = 1,
@@ -107,7 +107,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     failures: list[tuple[int, str]] = []
     graph_odom: dict[int, np.ndarray] = {}
     heights: list[float] = []  # camera heights above the floor measured so far
-    corrections = {"turned": 0, "lifted": 0, "moved": 0, "merged": 0}
+    corrections = {"turned": 0, "lifted": 0, "floor_dropped": 0, "moved": 0, "merged": 0}
     held: dict = {}  # keyframe -> its frame, until parsed (only for a recorder)
     submitted = 0  # keyframes sent to the parser
     fingerprint, start = None, 0  # start: the first frame index read (after a checkpoint's last frame)
@@ -155,7 +155,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         previous = keyframes[-1] if keyframes else None
         between = None if previous is None else np.linalg.inv(graph_odom[previous]) @ key_odom
         guess = world_from_odom @ key_odom if previous is None else graph.pose(previous) @ between
-        walls = []
+        walls, misread_floor = [], False
         if observation is not None and previous is not None and mapper.association.manhattan_snap:
             snapped = manhattan_snap(guess, observation.floor_normal_c, observation.walls)
             if motion_since(np.linalg.inv(guess) @ snapped)[1] > mapper.association.slip_deg:
@@ -166,21 +166,26 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
             if floor_w is not None and heights and mapper.association.height_slip_m > 0:
                 measured, guessed = observation.camera_height_m, guess[2, 3] - floor_w[1]  # above the floor, m
                 usual = float(np.median(heights))
-                # A vertical slip (a jolt, a view without depth), unless the "floor" is a desk top: then the
-                # measured height is the odd one out against the height the camera is usually carried at.
-                if abs(guessed - measured) > mapper.association.height_slip_m and \
-                        abs(measured - usual) < abs(guessed - usual):
-                    link_ok = False
-                    corrections["lifted"] += 1
-                    guess = guess.copy()
-                    guess[2, 3] = floor_w[1] + measured
+                if abs(guessed - measured) > mapper.association.height_slip_m:
+                    if abs(measured - usual) < abs(guessed - usual):
+                        # A vertical slip (a jolt, a view without depth): the keyframe's own floor places it.
+                        link_ok = False
+                        corrections["lifted"] += 1
+                        guess = guess.copy()
+                        guess[2, 3] = floor_w[1] + measured
+                    else:
+                        # A desk top taken for the floor (the real one out of view): the measured height is
+                        # the odd one out. Kept, keyframe after keyframe, it would drag the camera down.
+                        misread_floor = True
+                        corrections["floor_dropped"] += 1
         if observation is not None:
             observations[k] = observation
             before = guess
             walls, guess = _associate_walls(observation, k, guess, graph, landmarks, mapper.association, doubtful)
             corrections["moved"] += guess is not before
-        floor = None if observation is None else (observation.floor_normal_c, -observation.camera_height_m)
-        if observation is not None:
+        floor = None if observation is None or misread_floor else \
+            (observation.floor_normal_c, -observation.camera_height_m)
+        if floor is not None:
             heights.append(observation.camera_height_m)
         graph.add_keyframe(k, guess, previous, between, link_ok,
                            mapper.graph.gt_link_factor if poses == "gt" else 1.0, floor, walls,

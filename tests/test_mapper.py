@@ -571,3 +571,35 @@ def test_floor_behind_a_wall_of_the_plan_counts_where_several_keyframes_saw_it_t
     once = _rooms(walls, [fan], cameras[:1], PlanConfig())
     assert len(twice) == 1 and abs(twice[0].area_m2 - 24.0) < 1.0
     assert len(once) == 1 and once[0].area_m2 < 24.0 - 2.0  # the 3.3 m^2 behind the cabinet, seen once
+
+
+def test_a_desk_top_taken_for_the_floor_does_not_drag_the_camera_down(monkeypatch):
+    """Keyframes from frame 8 on read a desk top 0.75 m up as their floor (the real floor out of view): left out."""
+    import mapper.keyframe_parsing as keyframe_parsing
+    from mapper.config import Config
+    from mapper.session import map_sequence
+    from tests.conftest import synthetic_source
+
+    parse = keyframe_parsing.parse_keyframe
+
+    def on_a_desk(frame, config, stages=False):
+        observation, *rest = parse(frame, config, stages)
+        if observation is not None and frame.index >= 8:
+            observation = dataclasses.replace(observation, camera_height_m=observation.camera_height_m - 0.75)
+        return (observation, *rest)
+
+    monkeypatch.setattr(keyframe_parsing, "parse_keyframe", on_a_desk)
+    source = synthetic_source("two_rooms.toml", 24, views="tour")
+    base = Config()
+    graph = dataclasses.replace(base.mapper.graph, gt_link_factor=1.0)  # links as loose as odometry's
+    worst = {}
+    for height_slip_m in (0.1, 0.0):
+        association = dataclasses.replace(base.mapper.association, height_slip_m=height_slip_m)
+        config = dataclasses.replace(base, mapper=dataclasses.replace(base.mapper, parse_workers=0, graph=graph,
+                                                                      association=association))
+        result = map_sequence(source, config, "gt", every=2)
+        first = result.world_from_camera[0] @ np.linalg.inv(source.ground_truth_pose(0))
+        worst[height_slip_m] = max(abs((first @ source.ground_truth_pose(index))[2, 3] - pose[2, 3])
+                                   for index, pose in zip(result.frame_indices, result.world_from_camera))
+        assert (result.corrections["floor_dropped"] >= 2) == (height_slip_m > 0)
+    assert worst[0.1] < 0.02 and worst[0.0] > 0.05  # without: dragged down 7 cm within two keyframes

@@ -191,7 +191,6 @@ def evaluate_map(pred_dir, gt_path, max_dt_s: float = 0.02) -> dict:
     folder, a TUM or Redwood recording); walls and rooms are scored when it
     holds a synthetic building's ``gt/building.json`` and ``gt/seen.json``.
     """
-    import json
     from pathlib import Path
 
     from frame_parser.errors import InputError

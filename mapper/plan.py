@@ -395,6 +395,34 @@ def clip_fan(fan_w: np.ndarray, segments_w: np.ndarray, min_distance_m: float = 
     return out
 
 
+def doorways(walls: list[PlanWall], max_width_m: float, across_m: float = 0.35) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The gaps up to a door's width between wall pieces in line: each as the two facing end points (x, y).
+
+    A doorway separates rooms like its wall does. The pieces either side of it
+    are usually one wall, but may be two landmarks a few centimetres apart
+    (one of them placed after an odometry slip) or the two faces of the wall;
+    so any two pieces along the same axis whose lines lie within ``across_m``
+    count, each piece's end paired with the nearest start beyond it.
+    """
+    pieces = []  # (axis, coordinate across, lo, hi) with lo <= hi along the wall
+    for wall in walls:
+        axis = 0 if abs(wall.normal[0]) > abs(wall.normal[1]) else 1  # 0: the wall is a line x = const
+        for x0, y0, x1, y1 in wall.segments:
+            coordinate, lo, hi = ((x0 + x1) / 2, y0, y1) if axis == 0 else ((y0 + y1) / 2, x0, x1)
+            pieces.append((axis, coordinate, min(lo, hi), max(lo, hi)))
+    gaps = []
+    for axis, coordinate, _, hi in pieces:
+        beyond = [(lo2, c2) for a2, c2, lo2, _ in pieces
+                  if a2 == axis and abs(c2 - coordinate) <= across_m and hi <= lo2 <= hi + max_width_m]
+        if beyond:
+            lo2, c2 = min(beyond)
+            if axis == 0:
+                gaps.append((np.array([coordinate, hi]), np.array([c2, lo2])))
+            else:
+                gaps.append((np.array([hi, coordinate]), np.array([lo2, c2])))
+    return gaps
+
+
 def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
            cameras_w: list[tuple[np.ndarray, float | None]], config: PlanConfig) -> list[PlanRoom]:
     segment_points = [np.array(s).reshape(2, 2) for w in walls for s in w.segments]
@@ -439,12 +467,9 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
         direction = (pts[1] - pts[0]) / max(float(np.linalg.norm(pts[1] - pts[0])), 1e-9)
         a, b = to_px(pts[0] - config.seal_m * direction), to_px(pts[1] + config.seal_m * direction)
         cv2.line(barrier, tuple(int(v) for v in a), tuple(int(v) for v in b), 1, 2)
-    for wall in walls:  # a doorway (any gap up to a door's width) separates rooms like its wall does
-        ends = sorted(wall.segments, key=lambda seg: (seg[0], seg[1]))
-        for first, second in zip(ends[:-1], ends[1:]):
-            if np.hypot(second[0] - first[2], second[1] - first[3]) <= config.door_width_m[1]:
-                a, b = to_px(first[2:]), to_px(second[:2])
-                cv2.line(barrier, tuple(int(v) for v in a), tuple(int(v) for v in b), 1, 2)
+    for first, second in doorways(walls, config.door_width_m[1]):
+        a, b = to_px(first), to_px(second)
+        cv2.line(barrier, tuple(int(v) for v in a), tuple(int(v) for v in b), 1, 2)
     open_floor = (free > 0) & (barrier == 0)
     count, labels = cv2.connectedComponents(open_floor.astype(np.uint8), connectivity=4)
     min_cells = config.min_room_area_m2 / cell**2

@@ -603,3 +603,16 @@ def test_a_desk_top_taken_for_the_floor_does_not_drag_the_camera_down(monkeypatc
                                    for index, pose in zip(result.frame_indices, result.world_from_camera))
         assert (result.corrections["floor_dropped"] >= 2) == (height_slip_m > 0)
     assert worst[0.1] < 0.02 and worst[0.0] > 0.05  # without: dragged down 7 cm within two keyframes
+
+
+def test_a_doorway_between_two_landmarks_of_one_wall_separates_rooms():
+    """The pieces either side of a door are two landmarks 4 cm apart (one placed after a slip): still a door."""
+    from mapper.plan import PlanWall, doorways
+
+    walls = [PlanWall(0, (0.0, 1.0), 0.0, ((0.0, 0.0, 2.0, 0.0),), (0.0, 2.5), 3),
+             PlanWall(1, (0.0, 1.0), 0.04, ((2.9, 0.04, 5.0, 0.04),), (0.0, 2.5), 3),  # 0.9 m on: the door
+             PlanWall(2, (0.0, 1.0), 0.0, ((7.0, 0.0, 8.0, 0.0),), (0.0, 2.5), 3),  # 2 m on: no door
+             PlanWall(3, (0.0, 1.0), 0.6, ((5.2, 0.6, 6.0, 0.6),), (0.0, 2.5), 3)]  # 0.6 m across: not in line
+    gaps = doorways(walls, 1.4)
+    assert len(gaps) == 1
+    assert np.allclose(gaps[0][0], [2.0, 0.0]) and np.allclose(gaps[0][1], [2.9, 0.04])

@@ -7,6 +7,7 @@ depth is the z coordinate in metres (not the ray length), 0 = missing.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -75,6 +76,17 @@ class CameraIntrinsics:
         v = (np.arange(self.height, dtype=np.float64) - self.cy) / self.fy
         return np.broadcast_to(u, (self.height, self.width)), np.broadcast_to(v[:, None], (self.height, self.width))
 
+    def normalized_pixels(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`normalized_grid` flattened row-major into contiguous arrays, for gathers by flat pixel index.
+
+        Returns
+        -------
+        x_n, y_n : (H * W,) float64, read-only
+            The same values as ``normalized_grid()[k].ravel()``; made once per intrinsics and
+            shared, so that a frame does not copy two full images to gather from.
+        """
+        return _normalized_pixels(self)
+
     def backproject(self, depth_m: np.ndarray) -> np.ndarray:
         """Camera-frame points of a depth image.
 
@@ -101,6 +113,14 @@ class CameraIntrinsics:
         """Plain-number form, as in ``camera.json`` (without a depth scale)."""
         return {"width": int(self.width), "height": int(self.height), "fx": float(self.fx),
                 "fy": float(self.fy), "cx": float(self.cx), "cy": float(self.cy)}
+
+
+@functools.lru_cache(maxsize=4)
+def _normalized_pixels(intrinsics: CameraIntrinsics) -> tuple[np.ndarray, np.ndarray]:
+    x_n, y_n = (np.ascontiguousarray(grid).ravel() for grid in intrinsics.normalized_grid())
+    x_n.setflags(write=False)
+    y_n.setflags(write=False)
+    return x_n, y_n
 
 
 MIN_SIZE_PX = 2

@@ -133,7 +133,7 @@ def fit_affine_groups(group: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.nda
     ok : (n_groups,) bool
         Groups with at least 3 samples and a well-conditioned system.
     """
-    if weight is not None:
+    if weight is not None and not np.all(weight):
         keep = np.asarray(weight, bool)
         group, u, v, w = group[keep], u[keep], v[keep], w[keep]
 
@@ -166,12 +166,23 @@ def _runs_within_band(models: np.ndarray, counts: np.ndarray, u: np.ndarray, v: 
         Run lengths, summing to N.
     u, v, w : (N,) float64
     band : float
+
+    Run by run with the run's coefficients as scalars (a few dozen runs), in
+    one scratch buffer: no (N,) copies of the coefficients are made.
     """
-    residual = np.repeat(models[:, 0], counts) * u
-    residual += np.repeat(models[:, 1], counts) * v
-    residual += np.repeat(models[:, 2], counts)
-    residual -= w
-    return np.abs(residual, out=residual) < band
+    inside = np.empty(len(w), bool)
+    residual, term = np.empty(len(w)), np.empty(len(w))
+    stop = 0
+    for (a, b, c), count in zip(models, counts):
+        run = slice(stop, stop + count)
+        stop += count
+        r, t = residual[run], term[run]
+        np.multiply(u[run], a, out=r)
+        r += np.multiply(v[run], b, out=t)
+        r += c
+        r -= w[run]
+        np.less(np.abs(r, out=r), band, out=inside[run])
+    return inside
 
 
 def ransac_affine(u: np.ndarray, v: np.ndarray, w: np.ndarray, band: float, iterations: int,
@@ -195,8 +206,9 @@ def ransac_affine(u: np.ndarray, v: np.ndarray, w: np.ndarray, band: float, iter
     models = np.linalg.solve(design[good], w[picks[good]][..., None])[..., 0]  # (K', 3)
     # Score on at most 4000 points; the refit below uses all.
     sample = np.arange(n) if n <= 4000 else rng.choice(n, 4000, replace=False)
-    predicted = models @ np.stack([u[sample], v[sample], np.ones(len(sample))])
-    counts = (np.abs(predicted - w[sample]) < band).sum(axis=1)
+    residual = models @ np.stack([u[sample], v[sample], np.ones(len(sample))])  # (K', S) predicted, then residual
+    residual -= w[sample]
+    counts = np.count_nonzero(np.abs(residual, out=residual) < band, axis=1)
     model = models[int(np.argmax(counts))]
     for _ in range(2):
         inliers = np.abs(model[0] * u + model[1] * v + model[2] - w) < band
@@ -226,7 +238,6 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     """
     rng = np.random.default_rng(seed)
     h, w = depth_m.shape
-    u_img, v_img = intrinsics.normalized_grid()
     valid = (depth_m > config.min_depth_m) & (depth_m < config.max_depth_m)
     disparity = np.zeros((h, w))
     np.divide(1.0, depth_m, out=disparity, where=valid)  # in depth_m's precision, stored as float64
@@ -234,12 +245,14 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
 
     flat_valid = np.flatnonzero(valid.ravel())
     region = segmentation.labels.ravel()[flat_valid]
-    # Labels fit 16 bits in practice, where numpy's stable sort is a radix sort.
-    order = np.argsort(region.astype(np.int16) if segmentation.n_regions < 2**15 else region, kind="stable")
+    # Labels fit 8 or 16 bits in practice, where numpy's stable sort is a radix sort (one pass per byte).
+    key = region.astype(np.uint8) if segmentation.n_regions <= 2**8 else \
+        region.astype(np.uint16) if segmentation.n_regions <= 2**16 else region
+    order = np.argsort(key, kind="stable")
     flat_valid, region = flat_valid[order], region[order]
     starts = np.flatnonzero(np.r_[True, region[1:] != region[:-1]]) if len(region) else np.zeros(0, np.int64)
     ends = np.r_[starts[1:], len(region)]
-    u_all, v_all, w_all = u_img.ravel(), v_img.ravel(), disparity.ravel()
+    (u_all, v_all), w_all = intrinsics.normalized_pixels(), disparity.ravel()
 
     # RANSAC's first hypothesis for every region is the least-squares plane of
     # all its samples, computed for all regions at once: a region the
@@ -250,7 +263,7 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     u_v, v_v, w_v = u_all[flat_valid], v_all[flat_valid], w_all[flat_valid]
     step = slice(None, None, 8)  # the hypothesis is fitted on every 8th sample, tested on all
     region_s, u_s, v_s, w_s = region[step], u_v[step], v_v[step], w_v[step]
-    inlier_s = np.ones(len(region_s), bool)
+    inlier_s = None  # the first fit takes every sample
     present_s, count_s = np.unique(region_s, return_counts=True)
     for _ in range(2):
         models, fitted = fit_affine_groups(region_s, u_s, v_s, w_s, n_regions, inlier_s)

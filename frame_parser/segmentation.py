@@ -211,7 +211,7 @@ def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
     n_tri = len(triangles)
 
     colour = colour_planes(rgb, np.float64).reshape(3, -1)  # (3, H * W)
-    flat = triangle_of_pixel.ravel()
+    flat = triangle_of_pixel.ravel().astype(np.intp)  # bincount's index type, converted once for its four calls
     pixel_count = np.bincount(flat, minlength=n_tri)
     pixel_colour_sum = np.stack([np.bincount(flat, colour[k], minlength=n_tri) for k in range(3)], axis=1)
     area, colour_sum = pixel_count.astype(np.float64), pixel_colour_sum.copy()

@@ -87,25 +87,54 @@ class CameraIntrinsics:
         """
         return _normalized_pixels(self)
 
-    def backproject(self, depth_m: np.ndarray) -> np.ndarray:
+    def backproject(self, depth_m: np.ndarray, stride: int = 1) -> np.ndarray:
         """Camera-frame points of a depth image.
 
         Parameters
         ----------
         depth_m : (H, W) float
             Depth (z) in metres; 0 = missing.
+        stride : int
+            Only every ``stride``-th pixel in each direction (``[::stride, ::stride]``).
 
         Returns
         -------
-        points_c : (H, W, 3) float64
+        points_c : (H', W', 3) float64
             Points in the camera frame, metres; zero where depth is missing.
         """
         if depth_m.shape != (self.height, self.width):
             raise InputError(f"depth_m: expected {(self.height, self.width)}, got {depth_m.shape}")
-        x_n, y_n = self.normalized_grid()
-        points_c = np.empty((self.height, self.width, 3))
+        x_n, y_n = (grid[::stride, ::stride] for grid in self.normalized_grid())
+        depth_m = depth_m[::stride, ::stride]
+        points_c = np.empty((*depth_m.shape, 3))
         np.multiply(x_n, depth_m, out=points_c[..., 0])  # in float64, as x_n * depth_m.astype(float64)
         np.multiply(y_n, depth_m, out=points_c[..., 1])
+        points_c[..., 2] = depth_m
+        return points_c
+
+    def backproject_pixels(self, depth_m: np.ndarray, pixels: np.ndarray) -> np.ndarray:
+        """Camera-frame points of some pixels of a depth image.
+
+        Parameters
+        ----------
+        depth_m : (H, W) float
+            Depth (z) in metres; 0 = missing.
+        pixels : (...) int
+            Flat (row-major) pixel indices.
+
+        Returns
+        -------
+        points_c : (..., 3) float64
+            The same values as ``backproject(depth_m).reshape(-1, 3)[pixels]``, without
+            back-projecting the whole image.
+        """
+        if depth_m.shape != (self.height, self.width):
+            raise InputError(f"depth_m: expected {(self.height, self.width)}, got {depth_m.shape}")
+        x_n, y_n = self.normalized_pixels()
+        depth_m = depth_m.reshape(-1)[pixels]
+        points_c = np.empty((*depth_m.shape, 3))
+        np.multiply(x_n[pixels], depth_m, out=points_c[..., 0])
+        np.multiply(y_n[pixels], depth_m, out=points_c[..., 1])
         points_c[..., 2] = depth_m
         return points_c
 

@@ -118,13 +118,17 @@ def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, plane_labels: n
     # The first wall of least residual, one wall at a time (argmin's choice on ties).
     best = np.zeros(np.shape(depth_m), np.int32)
     best_residual = None
+    disagrees = {}  # pixel masks by column of ``agrees``: walls of one orientation share theirs
     for j in range(len(t)):
         with np.errstate(divide="ignore", invalid="ignore"):
             residual = np.divide(1.0, t[j])
         residual -= observed
         np.abs(residual, out=residual)
         if agrees is not None:
-            np.copyto(residual, np.inf, where=~agrees[:, j][plane_labels])
+            column = agrees[:, j].tobytes()
+            if column not in disagrees:
+                disagrees[column] = ~agrees[:, j][plane_labels]
+            np.copyto(residual, np.inf, where=disagrees[column])
         if best_residual is None:
             best_residual = residual
             continue
@@ -322,7 +326,7 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     theta = ray_angles(sampled_rays, intervals.forward_m, intervals.right_m)
     t = t_image.reshape(len(walls.walls), -1)  # (n_w, N)
     inside = np.isfinite(t)
-    ray_z = np.ascontiguousarray(sampled_rays[:, 2])
+    ray_z = sampled_rays[:, 2]  # contiguous (pixel_rays stores components apart)
     for j in range(len(t)):  # wall by wall, so that no (n_w, N) heights are held
         height = t[j] * ray_z
         height += frame.camera_height_m

@@ -92,14 +92,12 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
         Extended planes of Sec. II-B.
     config : ManhattanConfig
     points_c : (H, W, 3) float, optional
-        The back-projected depth (computed if not given).
+        The back-projected depth (if not given, every 2nd pixel's is computed).
     """
     n_planes = len(planes.planes)
     h, w = depth_m.shape
-    if points_c is None:
-        points_c = intrinsics.backproject(depth_m)
     # Statistics (points under the floor, floor and ceiling heights, the backdrop) use every 2nd pixel.
-    points_image_c = points_c[::2, ::2]
+    points_image_c = intrinsics.backproject(depth_m, stride=2) if points_c is None else points_c[::2, ::2]
     sampled_depth, sampled_labels = depth_m[::2, ::2], planes.labels[::2, ::2]
     points_c = points_image_c[sampled_depth > 0]
     if len(points_c) > 20000:

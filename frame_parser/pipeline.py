@@ -98,14 +98,14 @@ def parse_frame(frame: RGBDFrame, config: ParserConfig | None = None, sensor: Se
     lap("segmentation")
     planes = extract_planes(frame.depth_m, frame.intrinsics, seg, config.planes, sensor, seed)
     lap("planes")
-    points_c = frame.intrinsics.backproject(frame.depth_m)  # shared by the Manhattan and wall stages
-    manhattan = find_manhattan_frame(frame.depth_m, frame.intrinsics, planes, config.manhattan, points_c)
+    # The Manhattan and wall stages back-project only the pixels they use (every 2nd; the walls' own).
+    manhattan = find_manhattan_frame(frame.depth_m, frame.intrinsics, planes, config.manhattan)
     lap("manhattan")
     walls = intervals = layout = None
     h, w = frame.depth_m.shape
     labels, depth = np.zeros((h, w), np.uint16), np.zeros((h, w), np.float32)
     if manhattan.found:
-        walls = find_walls(frame.depth_m, frame.intrinsics, planes, manhattan, config.walls, points_c)
+        walls = find_walls(frame.depth_m, frame.intrinsics, planes, manhattan, config.walls)
         lap("walls")
         if walls.observed:
             intervals = divide_field_of_view(frame.intrinsics, manhattan, walls, config.intervals)

@@ -13,6 +13,7 @@ Sec. II-C are appended, with no segments.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,14 +95,19 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
                config: WallsConfig, points_c: np.ndarray | None = None) -> WallSet:
     """Walls and their segments (Sec. II-D), plus the backdrop (Sec. II-C).
 
-    ``points_c`` (H, W, 3), the back-projected depth, is computed if not given.
+    ``points_c`` (H, W, 3), the back-projected depth: points are gathered from it if
+    given, else back-projected at just the pixels that need them (the same values).
     """
     h, w = depth_m.shape
     labels = np.full((h, w), -1, np.int32)
     if not frame.found:
         return WallSet((), labels)
     if points_c is None:
-        points_c = intrinsics.backproject(depth_m)
+        def points_at(pixels: np.ndarray) -> np.ndarray:
+            return intrinsics.backproject_pixels(depth_m, pixels)
+    else:
+        def points_at(pixels: np.ndarray) -> np.ndarray:
+            return points_c.reshape(-1, 3)[pixels]
     rotation = frame.camera_from_manhattan
     height = frame.camera_height_m
     step = 2  # wall statistics from every 2nd pixel of a plane (its label mask keeps all of them)
@@ -115,14 +121,13 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
                       kind="stable")  # stable: each plane's pixels stay in raster order
     order, labels_in_order = order[sort], labels_in_order[sort]
     bounds = np.searchsorted(labels_in_order, np.arange(len(planes.planes) + 1))
-    flat_points_c = points_c.reshape(-1, 3)
     pieces = []  # (axis, position, plane index, pixel indices, coordinates)
     for k in range(len(planes.planes)):
         axis = int(frame.plane_axis[k])
         if axis not in (AXIS_X, AXIS_Y):
             continue
         pixels = order[bounds[k]:bounds[k + 1]]
-        coords = flat_points_c[pixels[::step]] @ rotation  # (N / step, 3), Manhattan frame
+        coords = points_at(pixels[::step]) @ rotation  # (N / step, 3), Manhattan frame
         pieces.append((axis, float(np.median(coords[:, axis])), k, pixels, coords))
     pieces.sort(key=lambda p: -len(p[4]))
     groups: list[list] = []
@@ -150,7 +155,7 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         if z1 - z0 < config.min_height_m and not spans_image_height(mask):
             continue
         position = float(np.median(coords[:, axis]))
-        if free_top_fraction(mask, depth_m, points_c, rotation, axis, position, config) > config.max_free_top_fraction:
+        if free_top_fraction(mask, depth_m, points_at, rotation, axis, position, config) > config.max_free_top_fraction:
             continue
         segments = wall_segments(run, config, weight=step)
         if not segments:
@@ -202,9 +207,12 @@ def wall_segments(run_m: np.ndarray, config: WallsConfig, weight: float = 1.0) -
     return tuple(out)
 
 
-def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_c: np.ndarray, camera_from_manhattan: np.ndarray,
-                      axis: int, position: float, config: WallsConfig, band_px: tuple[int, int] = (3, 10)) -> float:
+def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_at: Callable[[np.ndarray], np.ndarray],
+                      camera_from_manhattan: np.ndarray, axis: int, position: float, config: WallsConfig,
+                      band_px: tuple[int, int] = (3, 10)) -> float:
     """Share of a plane's image columns in which we see over its top edge.
+
+    ``points_at`` maps flat pixel indices (...) to their camera-frame points (..., 3).
 
     In each column the plane occupies, the pixels 3 to 10 rows above its
     topmost pixel are examined; the column is *free* when most of them have
@@ -227,7 +235,7 @@ def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_c: np.ndarra
     rows = top[examined][None, :] - np.arange(near, far + 1)[:, None]  # (band, C)
     depth = depth_m[rows, cols[None, :]]
     # Depth of the plane itself along those rays: (distance to the plane) scaled per ray.
-    along_c = points_c[rows, cols[None, :]] @ camera_from_manhattan[:, axis]
+    along_c = points_at(rows * w + cols[None, :]) @ camera_from_manhattan[:, axis]
     along = along_c / np.where(depth > 0, depth, 1.0)  # ray component per unit depth
     with np.errstate(divide="ignore", invalid="ignore"):
         plane_depth = position / along

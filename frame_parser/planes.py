@@ -133,6 +133,7 @@ def fit_affine_groups(group: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.nda
     ok : (n_groups,) bool
         Groups with at least 3 samples and a well-conditioned system.
     """
+    group = np.ascontiguousarray(group, np.intp)  # bincount's index type: converted once, not per sum
     if weight is not None and not np.all(weight):
         keep = np.asarray(weight, bool)
         group, u, v, w = group[keep], u[keep], v[keep], w[keep]
@@ -262,7 +263,8 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     n_regions = int(region.max()) + 1 if len(region) else 0
     u_v, v_v, w_v = u_all[flat_valid], v_all[flat_valid], w_all[flat_valid]
     step = slice(None, None, 8)  # the hypothesis is fitted on every 8th sample, tested on all
-    region_s, u_s, v_s, w_s = region[step], u_v[step], v_v[step], w_v[step]
+    region_s = region[step].astype(np.intp)
+    u_s, v_s, w_s = (np.ascontiguousarray(x[step]) for x in (u_v, v_v, w_v))  # contiguous for the sums
     inlier_s = None  # the first fit takes every sample
     present_s, count_s = np.unique(region_s, return_counts=True)
     for _ in range(2):

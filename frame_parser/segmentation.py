@@ -250,14 +250,14 @@ def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
         raise ValueError(f"segmentation.merge must be 'heap' or 'rounds', got {config.merge!r}")
     _, region_of_triangle = np.unique(region_of_triangle, return_inverse=True)
     region_of_triangle = region_of_triangle.astype(np.int32)
-    labels = region_of_triangle[triangle_of_pixel]
+    labels = region_of_triangle[flat].reshape(h, w)  # int32, like region_of_triangle
     n_regions = int(region_of_triangle.max()) + 1 if n_tri else 1
     # Region statistics from the triangles' pixel sums (slivers' stand-in colours left out).
     region_px = np.bincount(region_of_triangle, pixel_count, minlength=n_regions).astype(np.int64)
     mean = np.stack([np.bincount(region_of_triangle, pixel_colour_sum[:, k], minlength=n_regions)
                      for k in range(3)], axis=1)
     mean /= np.maximum(region_px, 1)[:, None]
-    return Segmentation(labels.astype(np.int32), edges, vertices, triangles, region_of_triangle, mean, region_px)
+    return Segmentation(labels, edges, vertices, triangles, region_of_triangle, mean, region_px)
 
 
 def _merge(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length, config: SegmentationConfig) -> np.ndarray:
@@ -342,8 +342,13 @@ def _merge(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length, confi
 
 
 def _edge_costs(size, csum, perim, a, b, length, edge_length, weight):
-    mean = csum / size[:, None]
-    d = np.linalg.norm(mean[a] - mean[b], axis=1)
+    # Mean colours component by component (1-D gathers); |c_a - c_b| summed in np.linalg.norm's order.
+    mean = np.divide(csum.T, size, out=np.empty((3, len(size))))
+    d = np.zeros(len(a))
+    for component in mean:
+        diff = component[a] - component[b]
+        d += diff * diff
+    d = np.sqrt(d, out=d)
     ratio = length / np.maximum(np.minimum(perim[a], perim[b]), 1e-9)
     return (d + weight * edge_length / np.maximum(length, 1e-9)) / np.sqrt(np.maximum(ratio, 1e-6))
 
@@ -378,7 +383,7 @@ def _merge_rounds(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length
                                       L[keep], E[keep], count)
 
     def cheapest(cost: np.ndarray, from_mask: np.ndarray) -> np.ndarray:
-        """Edge index of each masked region's cheapest edge (ties: all of them)."""
+        """Edge index of each masked region's cheapest edge (ties: all of them), sorted and unique."""
         lowest = np.full(len(size), np.inf)
         np.minimum.at(lowest, a, cost)
         np.minimum.at(lowest, b, cost)
@@ -389,7 +394,7 @@ def _merge_rounds(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length
             break
         cost = _edge_costs(size, csum, perim, a, b, L, E, config.edge_weight)
         picked = cheapest(cost, np.ones(len(size), bool))
-        picked = np.unique(picked[cost[picked] <= config.merge_threshold])
+        picked = picked[cost[picked] <= config.merge_threshold]  # still sorted and unique
         if len(picked) == 0:
             break
         merge(picked)
@@ -398,7 +403,7 @@ def _merge_rounds(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length
         if len(a) == 0 or not small.any():
             break
         cost = _edge_costs(size, csum, perim, a, b, L, E, config.edge_weight)
-        picked = np.unique(cheapest(cost, small))
+        picked = cheapest(cost, small)
         if len(picked) == 0:
             break
         merge(picked)

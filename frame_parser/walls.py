@@ -117,8 +117,9 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     oriented = np.append(np.isin(frame.plane_axis, (AXIS_X, AXIS_Y)), False)  # indexed by label, -1 last
     order = np.flatnonzero(oriented[flat_labels])
     labels_in_order = flat_labels[order]
-    sort = np.argsort(labels_in_order.astype(np.int16) if len(planes.planes) < 2**15 else labels_in_order,
-                      kind="stable")  # stable: each plane's pixels stay in raster order
+    key = labels_in_order.astype(np.uint8) if len(planes.planes) <= 2**8 else \
+        labels_in_order.astype(np.int16) if len(planes.planes) < 2**15 else labels_in_order
+    sort = np.argsort(key, kind="stable")  # stable: each plane's pixels stay in raster order; a radix sort
     order, labels_in_order = order[sort], labels_in_order[sort]
     bounds = np.searchsorted(labels_in_order, np.arange(len(planes.planes) + 1))
     pieces = []  # (axis, position, plane index, pixel indices, coordinates)

@@ -7,6 +7,7 @@ depth is the z coordinate in metres (not the ray length), 0 = missing.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -75,25 +76,65 @@ class CameraIntrinsics:
         v = (np.arange(self.height, dtype=np.float64) - self.cy) / self.fy
         return np.broadcast_to(u, (self.height, self.width)), np.broadcast_to(v[:, None], (self.height, self.width))
 
-    def backproject(self, depth_m: np.ndarray) -> np.ndarray:
+    def normalized_pixels(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`normalized_grid` flattened row-major into contiguous arrays, for gathers by flat pixel index.
+
+        Returns
+        -------
+        x_n, y_n : (H * W,) float64, read-only
+            The same values as ``normalized_grid()[k].ravel()``; made once per intrinsics and
+            shared, so that a frame does not copy two full images to gather from.
+        """
+        return _normalized_pixels(self)
+
+    def backproject(self, depth_m: np.ndarray, stride: int = 1) -> np.ndarray:
         """Camera-frame points of a depth image.
 
         Parameters
         ----------
         depth_m : (H, W) float
             Depth (z) in metres; 0 = missing.
+        stride : int
+            Only every ``stride``-th pixel in each direction (``[::stride, ::stride]``).
 
         Returns
         -------
-        points_c : (H, W, 3) float64
+        points_c : (H', W', 3) float64
             Points in the camera frame, metres; zero where depth is missing.
         """
         if depth_m.shape != (self.height, self.width):
             raise InputError(f"depth_m: expected {(self.height, self.width)}, got {depth_m.shape}")
-        x_n, y_n = self.normalized_grid()
-        points_c = np.empty((self.height, self.width, 3))
+        x_n, y_n = (grid[::stride, ::stride] for grid in self.normalized_grid())
+        depth_m = depth_m[::stride, ::stride]
+        points_c = np.empty((*depth_m.shape, 3))
         np.multiply(x_n, depth_m, out=points_c[..., 0])  # in float64, as x_n * depth_m.astype(float64)
         np.multiply(y_n, depth_m, out=points_c[..., 1])
+        points_c[..., 2] = depth_m
+        return points_c
+
+    def backproject_pixels(self, depth_m: np.ndarray, pixels: np.ndarray) -> np.ndarray:
+        """Camera-frame points of some pixels of a depth image.
+
+        Parameters
+        ----------
+        depth_m : (H, W) float
+            Depth (z) in metres; 0 = missing.
+        pixels : (...) int
+            Flat (row-major) pixel indices.
+
+        Returns
+        -------
+        points_c : (..., 3) float64
+            The same values as ``backproject(depth_m).reshape(-1, 3)[pixels]``, without
+            back-projecting the whole image.
+        """
+        if depth_m.shape != (self.height, self.width):
+            raise InputError(f"depth_m: expected {(self.height, self.width)}, got {depth_m.shape}")
+        x_n, y_n = self.normalized_pixels()
+        depth_m = depth_m.reshape(-1)[pixels]
+        points_c = np.empty((*depth_m.shape, 3))
+        np.multiply(x_n[pixels], depth_m, out=points_c[..., 0])
+        np.multiply(y_n[pixels], depth_m, out=points_c[..., 1])
         points_c[..., 2] = depth_m
         return points_c
 
@@ -101,6 +142,14 @@ class CameraIntrinsics:
         """Plain-number form, as in ``camera.json`` (without a depth scale)."""
         return {"width": int(self.width), "height": int(self.height), "fx": float(self.fx),
                 "fy": float(self.fy), "cx": float(self.cx), "cy": float(self.cy)}
+
+
+@functools.lru_cache(maxsize=4)
+def _normalized_pixels(intrinsics: CameraIntrinsics) -> tuple[np.ndarray, np.ndarray]:
+    x_n, y_n = (np.ascontiguousarray(grid).ravel() for grid in intrinsics.normalized_grid())
+    x_n.setflags(write=False)
+    y_n.setflags(write=False)
+    return x_n, y_n
 
 
 MIN_SIZE_PX = 2

@@ -522,9 +522,19 @@ def test_floor_seen_through_a_wall_does_not_join_the_room():
     assert abs(plan.rooms[0].area_m2 - 26.0) < 1.5
 
 
+def _height_check_config(height_slip_m: float):
+    """Default config, parsing in-process, ground-truth links as loose as odometry's, the given height check."""
+    from mapper.config import Config
+
+    base = Config()
+    graph = dataclasses.replace(base.mapper.graph, gt_link_factor=1.0)
+    association = dataclasses.replace(base.mapper.association, height_slip_m=height_slip_m)
+    return dataclasses.replace(base, mapper=dataclasses.replace(base.mapper, parse_workers=0, graph=graph,
+                                                                association=association))
+
+
 def test_a_keyframe_whose_floor_disagrees_with_its_height_is_put_back_at_the_measured_height():
     """Poses that sink 0.4 m at frame 12 (an odometry slip): the keyframes' own floors lift the camera back."""
-    from mapper.config import Config
     from mapper.session import map_sequence
     from tests.conftest import synthetic_source
 
@@ -537,14 +547,9 @@ def test_a_keyframe_whose_floor_disagrees_with_its_height_is_put_back_at_the_mea
         return moved
 
     source.ground_truth_pose = sunk
-    base = Config()
-    graph = dataclasses.replace(base.mapper.graph, gt_link_factor=1.0)  # links as loose as odometry's
     runs = {}
     for height_slip_m in (0.1, 0.0):
-        association = dataclasses.replace(base.mapper.association, height_slip_m=height_slip_m)
-        config = dataclasses.replace(base, mapper=dataclasses.replace(base.mapper, parse_workers=0, graph=graph,
-                                                                      association=association))
-        runs[height_slip_m] = map_sequence(source, config, "gt", every=2)
+        runs[height_slip_m] = map_sequence(source, _height_check_config(height_slip_m), "gt", every=2)
     for height_slip_m, result in runs.items():
         first = result.world_from_camera[0] @ np.linalg.inv(known(0))  # world_from_truth
         errors = [abs((first @ known(index))[2, 3] - pose[2, 3])
@@ -576,7 +581,6 @@ def test_floor_behind_a_wall_of_the_plan_counts_where_several_keyframes_saw_it_t
 def test_a_desk_top_taken_for_the_floor_does_not_drag_the_camera_down(monkeypatch):
     """Keyframes from frame 8 on read a desk top 0.75 m up as their floor (the real floor out of view): left out."""
     import mapper.keyframe_parsing as keyframe_parsing
-    from mapper.config import Config
     from mapper.session import map_sequence
     from tests.conftest import synthetic_source
 
@@ -590,14 +594,9 @@ def test_a_desk_top_taken_for_the_floor_does_not_drag_the_camera_down(monkeypatc
 
     monkeypatch.setattr(keyframe_parsing, "parse_keyframe", on_a_desk)
     source = synthetic_source("two_rooms.toml", 24, views="tour")
-    base = Config()
-    graph = dataclasses.replace(base.mapper.graph, gt_link_factor=1.0)  # links as loose as odometry's
     worst = {}
     for height_slip_m in (0.1, 0.0):
-        association = dataclasses.replace(base.mapper.association, height_slip_m=height_slip_m)
-        config = dataclasses.replace(base, mapper=dataclasses.replace(base.mapper, parse_workers=0, graph=graph,
-                                                                      association=association))
-        result = map_sequence(source, config, "gt", every=2)
+        result = map_sequence(source, _height_check_config(height_slip_m), "gt", every=2)
         first = result.world_from_camera[0] @ np.linalg.inv(source.ground_truth_pose(0))
         worst[height_slip_m] = max(abs((first @ source.ground_truth_pose(index))[2, 3] - pose[2, 3])
                                    for index, pose in zip(result.frame_indices, result.world_from_camera))

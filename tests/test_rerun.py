@@ -80,7 +80,15 @@ def test_map_streams_to_a_running_viewer_with_connect(tmp_path):
         time.sleep(1.0)
     finally:
         server.send_signal(signal.SIGINT)  # the server finishes the file on Ctrl-C
-        server.wait(timeout=30)
+        try:
+            server.wait(timeout=30)
+        except subprocess.TimeoutExpired:  # once (a fresh clone's make test) it sat out the first Ctrl-C: again
+            server.send_signal(signal.SIGINT)
+            try:
+                server.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                server.kill()
+                raise
     printed = subprocess.run([rerun_cli(), "rrd", "print", str(saved)], capture_output=True, text=True, timeout=120)
     entities = set(re.findall(r" - (/\S+) - data columns", printed.stdout))
     assert {"/world/camera", "/world/camera/image/layout", "/world/plan"} <= entities

@@ -162,6 +162,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                 link_ok = False  # odometry slipped: the walls place this keyframe, the link barely holds it
                 corrections["turned"] += 1
             guess = snapped
+        if observation is not None and previous is not None:  # the keyframe's own floor checks its height
             floor_w = graph.floor()
             if floor_w is not None and heights and mapper.association.height_slip_m > 0:
                 measured, guessed = observation.camera_height_m, guess[2, 3] - floor_w[1]  # above the floor, m

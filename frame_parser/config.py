@@ -157,8 +157,9 @@ class WallsConfig:
     its pixels span the image from top to bottom (a wall the camera stands close to; ours)."""
     min_top_m: float = 1.2
     """A wall's points reach at least this high above the floor, m."""
-    min_width_m: float = 0.1
-    """Horizontal extent of a wall's points, m (door jambs, 10-20 cm deep, are walls too)."""
+    min_width_m: float = 0.06
+    """Horizontal extent of a wall's points, m (door jambs, 10-20 cm deep, are walls too; seen
+    at a slant and at the image's edge, less of them shows)."""
     merge_offset_m: float = 0.06
     """Aligned planes of one axis and side closer than this are one wall, m."""
     max_free_top_fraction: float = 0.5
@@ -167,6 +168,14 @@ class WallsConfig:
     counts tall cabinets and partitions as walls; 1 disables)."""
     free_top_margin_m: float = 0.15
     """How far behind the plane a pixel above it must lie to count as seen over it, m."""
+    protrusion_width_m: tuple[float, float] = (0.3, 1.0)
+    """A plane this wide (a cabinet, a person; narrower is a wall's end at a doorway) standing in
+    front of a parallel wall that shows beyond both of its ends is furniture, not a wall, m (not in
+    the paper; (0, 0) disables)."""
+    protrusion_depth_m: tuple[float, float] = (0.1, 1.0)
+    """... when the wall behind it is this far behind it, m."""
+    protrusion_gap_m: float = 0.1
+    """... and shows within this of its ends (beyond what its own side face hides), m."""
     bin_m: float = 0.05
     """Histogram bin along a wall for finding its segments, m."""
     min_bin_points: int = 4

@@ -13,6 +13,7 @@ Sec. II-C are appended, with no segments.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -168,6 +169,10 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         walls.append(Wall(index, axis, position, segments, False, tuple(sorted(p[2] for p in group)),
                           (float(z0), float(z1)), int(sum(len(p[3]) for p in group)),
                           wall_segments(run[low], config, weight=step)))
+    if config.protrusion_width_m[1] > 0:
+        furniture = protrusions(walls, config, frame.ceiling_height_m)
+        if furniture:
+            walls, labels = _without(walls, labels, furniture)
     x0, x1, y0, y1 = frame.backdrop_m
     top = frame.ceiling_height_m or height
     for axis, position in ((AXIS_X, x0), (AXIS_X, x1), (AXIS_Y, y0), (AXIS_Y, y1)):
@@ -175,6 +180,76 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             continue
         walls.append(Wall(len(walls), axis, float(position), (), True, (), (0.0, float(top)), 0))
     return WallSet(tuple(walls), labels)
+
+
+def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float | None = None) -> set[int]:
+    """Walls that are furniture standing in front of a wall seen on both sides of it (ours).
+
+    A narrow plane (its observed extent within ``protrusion_width_m``)
+    parallel to a wall ``protrusion_depth_m`` behind it, on the same side of
+    the camera, is a cabinet, a person or a partition in front of that wall
+    when the wall behind shows just beyond both of its ends, as seen from the
+    camera (the wall's segments projected onto the plane's, through the
+    camera; the gap allowed at each end is what the plane's own side face
+    can hide, plus ``protrusion_gap_m``). The perpendicular walls that join
+    its ends to the wall behind -- its side faces -- go with it. A plane that
+    reaches the seen ceiling is kept (a chimney breast, a column). Paper
+    Sec. II-D counts tall cabinets and partitions as walls; the ground truth
+    of a floor plan does not.
+
+    Returns
+    -------
+    set of int
+        Indices into ``walls``.
+    """
+    found: set[int] = set()
+    width_lo, width_hi = config.protrusion_width_m
+    depth_lo, depth_hi = config.protrusion_depth_m
+    gap = config.protrusion_gap_m
+    for near in walls:
+        if not near.segments_m:
+            continue
+        n0, n1 = near.segments_m[0][0], near.segments_m[-1][1]
+        if not width_lo <= n1 - n0 <= width_hi:
+            continue
+        if ceiling_height_m is not None and near.z_range_m[1] > ceiling_height_m - 2 * config.free_top_margin_m:
+            continue
+        for back in walls:
+            if back.axis != near.axis or np.sign(back.position_m) != np.sign(near.position_m):
+                continue
+            step = abs(back.position_m) - abs(near.position_m)
+            if not depth_lo <= step <= depth_hi:
+                continue
+            ratio = near.position_m / back.position_m  # central projection of `back` onto `near`'s plane
+            projected = [(s0 * ratio, s1 * ratio) for s0, s1 in back.segments_m]
+            reach0 = abs(n0) * (1 - ratio) + gap
+            reach1 = abs(n1) * (1 - ratio) + gap
+            left = any(q0 < n0 - gap and q1 >= n0 - reach0 for q0, q1 in projected)
+            right = any(q1 > n1 + gap and q0 <= n1 + reach1 for q0, q1 in projected)
+            if not (left and right):
+                continue
+            found.add(near.wall_id)
+            lo, hi = sorted((abs(near.position_m) - gap, abs(back.position_m) + gap))
+            for side in walls:  # its side faces: perpendicular, at one of its ends, between it and the wall behind
+                if side.axis == near.axis or not side.segments_m:
+                    continue
+                if min(abs(side.position_m - n0), abs(side.position_m - n1)) > gap:
+                    continue
+                s0, s1 = side.segments_m[0][0] * np.sign(near.position_m), side.segments_m[-1][1] * np.sign(near.position_m)
+                if lo <= min(s0, s1) and max(s0, s1) <= hi:
+                    found.add(side.wall_id)
+            break
+    return found
+
+
+def _without(walls: list[Wall], labels: np.ndarray, dropped: set[int]) -> tuple[list[Wall], np.ndarray]:
+    """The walls minus ``dropped``, renumbered, and their pixel labels to match (-1 for the dropped)."""
+    kept = [w for w in walls if w.wall_id not in dropped]
+    lookup = np.full(len(walls) + 1, -1, np.int32)  # old index -> new; the last entry maps -1 to -1
+    for new, wall in enumerate(kept):
+        lookup[wall.wall_id] = new
+    labels = lookup[labels]
+    return [dataclasses.replace(w, wall_id=i) for i, w in enumerate(kept)], labels
 
 
 def wall_segments(run_m: np.ndarray, config: WallsConfig, weight: float = 1.0) -> tuple[tuple[float, float], ...]:

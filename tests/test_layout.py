@@ -140,3 +140,43 @@ def test_a_wall_filling_the_image_from_top_to_bottom_is_a_wall_however_little_of
     assert spans_image_height(mask)
     mask[:10] = False  # leaves the image at the bottom only: a desk front seen from above
     assert not spans_image_height(mask)
+
+
+def _cabinet_scene(width_m: float, back_segments=((-2.0, 0.1), (1.0, 2.5)), top_m: float = 1.9):
+    """A cabinet face y = 2.5 from x = 0.2 (``width_m`` wide), its side face x = 0.2 + width, and
+    the wall y = 3.0 behind it, camera at the origin (Manhattan frame)."""
+    from frame_parser.walls import Wall
+
+    x1 = 0.2 + width_m
+    face = Wall(0, 1, 2.5, ((0.2, x1),), False, (), (0.0, top_m), 1000)
+    wall = Wall(1, 1, 3.0, tuple(back_segments), False, (), (0.0, 2.4), 5000)
+    side = Wall(2, 0, x1, ((2.5, 2.95),), False, (), (0.0, top_m), 300)
+    corner = Wall(3, 0, -2.0, ((0.5, 3.0),), False, (), (0.0, 2.4), 3000)  # a room wall far from it
+    return [face, wall, side, corner]
+
+
+def test_furniture_in_front_of_a_wall_seen_beyond_both_its_ends_is_not_a_wall():
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import protrusions
+
+    config = WallsConfig()
+    assert protrusions(_cabinet_scene(0.6), config) == {0, 2}  # the face and its side face
+    assert protrusions(_cabinet_scene(0.6), config, ceiling_height_m=2.5) == {0, 2}  # its top is under the ceiling
+    # What stays a wall: too wide for furniture, a wall's end at a doorway, the wall behind seen on one
+    # side only, a face up to the ceiling (a chimney breast), and everything with the rule off (the paper).
+    assert protrusions(_cabinet_scene(1.4), config) == set()
+    assert protrusions(_cabinet_scene(0.2), config) == set()
+    assert protrusions(_cabinet_scene(0.6, back_segments=((-2.0, 0.1),)), config) == set()
+    assert protrusions(_cabinet_scene(0.6, back_segments=((-2.0, -1.0), (1.0, 2.5))), config) == set()
+    assert protrusions(_cabinet_scene(0.6, top_m=2.45), config, ceiling_height_m=2.5) == set()
+    assert protrusions(_cabinet_scene(0.6), WallsConfig(protrusion_width_m=(0.0, 0.0))) == set()
+
+
+def test_walls_without_the_furniture_are_renumbered_and_relabelled():
+    from frame_parser.walls import _without
+
+    walls = _cabinet_scene(0.6)
+    labels = np.array([[0, 1, 2, 3, -1]], np.int32)
+    kept, relabelled = _without(walls, labels, {0, 2})
+    assert [w.wall_id for w in kept] == [0, 1] and [w.position_m for w in kept] == [3.0, -2.0]
+    assert relabelled.tolist() == [[-1, 0, -1, 1, -1]]

@@ -374,17 +374,25 @@ def render_layout(intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: Wa
     span_wall = np.array([s[2] for s in layout.spans])
     span_position = np.array([wall.position_m for wall in walls.walls], np.float32)[span_wall]
     span_along_x = np.array([wall.axis for wall in walls.walls])[span_wall] == 0
-    forward, right = intervals.forward_m.astype(np.float32), intervals.right_m.astype(np.float32)
+    # A pixel's ray lies at or past a span's start angle s when sin(theta - s) >= 0 (theta and s both
+    # within the field of view, less than 180 degrees wide): a cos s - f sin s >= 0 for the ray's
+    # components a to the right and f forward, which are linear in the pixel's normalized (x, y). So
+    # each start is one separable comparison, with no angle per pixel.
+    x_n, y_n = intrinsics.normalized_grid()
+    column_x, row_y = x_n[0].astype(np.float64), y_n[:, 0].astype(np.float64)
+    rotation = frame.camera_from_manhattan
+    right_c = rotation[:, :2] @ intervals.right_m  # a = (x, y, 1) . right_c
+    forward_c = rotation[:, :2] @ intervals.forward_m
+    side = [np.cos(start) * right_c - np.sin(start) * forward_c for start in starts[1:]]  # (3,) each
     # Every pixel, in single precision; in bands of rows, so that the temporaries stay small.
     band_rows = max(1, 16384 // w)
     for top in range(0, h, band_rows):
         band = slice(top, min(top + band_rows, h))
         band_labels, band_depth = labels[band], depth[band]
         rays_m = pixel_rays(intrinsics, frame.camera_from_manhattan, dtype=np.float32, rows=band)
-        theta = ray_angles(rays_m, forward, right)
-        span = np.zeros(theta.shape, np.intp)  # the last span starting at or before theta (the first if none)
-        for start in starts[1:]:
-            span += theta >= start  # compared in double precision, as by searchsorted
+        span = np.zeros(rays_m.shape[:2], np.intp)  # the last span starting at or before the ray (the first if none)
+        for c in side:
+            span += (column_x * c[0])[None, :] >= -(row_y[band] * c[1] + c[2])[:, None]
         wall_of_pixel = span_wall[span]
         along = np.where(span_along_x[span], rays_m[..., 0], rays_m[..., 1])
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -9,6 +9,12 @@ planes x = c or y = c in the Manhattan frame; their *segments* are the
 contiguous stretches of the wall actually observed (a wall may stop and
 start, occluded or broken by a doorway). The four backdrop walls of
 Sec. II-C are appended, with no segments.
+
+Two tests are ours, each with a switch back to the paper: a plane we see
+over is furniture (``max_free_top_fraction``), and so is a narrow plane in
+front of a parallel wall that shows beyond both of its ends
+(:func:`protrusions`) -- the paper lets tall cabinets serve as walls, the
+clutter-free ground truth of a floor plan does not.
 """
 
 from __future__ import annotations
@@ -156,7 +162,7 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         mask = mask.reshape(h, w)
         if z1 - z0 < config.min_height_m and not spans_image_height(mask):
             continue
-        position = float(np.median(coords[:, axis]))
+        position = group[0][1] if len(group) == 1 else float(np.median(coords[:, axis]))  # one plane: its median
         if free_top_fraction(mask, depth_m, points_at, rotation, axis, position, config) > config.max_free_top_fraction:
             continue
         segments = wall_segments(run, config, weight=step)

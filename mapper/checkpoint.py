@@ -11,7 +11,8 @@ a power cut) leaves either the previous checkpoint or the new one, never half
 of one. ``floorplan map ... --resume OUT`` loads it, re-reads the last frame
 tracked (the odometry continues from it) and carries on; with the default
 single-threaded tracking (``mapper.odometry.threads = 1``) the resumed run
-ends with the same ``floorplan.json``, byte for byte, as an uninterrupted one.
+ends with the plan of an uninterrupted one: the same walls, rooms and doors,
+within 0.1 mm (byte for byte on some machines; see tests/test_checkpoint.py).
 
 A checkpoint is a pickle: load only checkpoints your own runs wrote.
 """

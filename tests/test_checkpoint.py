@@ -1,4 +1,4 @@
-"""Long runs: ``floorplan map`` checkpoints, survives ``kill -9``, resumes to the same plan; runs repeat exactly."""
+"""Long runs: ``floorplan map`` checkpoints, survives ``kill -9``, resumes to the same plan; runs repeat (to 1 mm)."""
 
 from __future__ import annotations
 
@@ -31,14 +31,42 @@ def walk(tmp_path_factory):
     return sim, config
 
 
-def test_the_same_run_twice_writes_byte_identical_plans(walk, tmp_path):
+def assert_same_plan(a: Path, b: Path, tolerance_m: float = 1e-3) -> None:
+    """The two runs' plans and trajectories agree: the same walls, segments, rooms and doors, every
+    coordinate and pose within ``tolerance_m``.
+
+    Not byte for byte: on some machines (seen 2026-12-18) the same run twice differs by up to 0.1 mm in
+    a pose, from floating-point sums whose order depends on memory alignment and thread timing in the
+    libraries (two runs without address-space randomization, on one core and with no parse worker,
+    matched to the byte; with any of the three back, they did not). A resume that took a different path -- another association, a lost keyframe -- moves walls by
+    centimetres and changes counts, which this still catches.
+    """
+    import json
+
+    import numpy as np
+
+    plan_a, plan_b = (json.loads((d / "floorplan.json").read_text()) for d in (a, b))
+    for key in ("walls", "rooms", "doors"):
+        assert len(plan_a[key]) == len(plan_b[key]), key
+    for wall_a, wall_b in zip(plan_a["walls"], plan_b["walls"]):
+        assert wall_a["id"] == wall_b["id"] and len(wall_a["segments"]) == len(wall_b["segments"])
+        np.testing.assert_allclose(wall_a["segments"], wall_b["segments"], atol=tolerance_m)
+        assert abs(wall_a["offset"] - wall_b["offset"]) <= tolerance_m
+    for room_a, room_b in zip(plan_a["rooms"], plan_b["rooms"]):
+        assert abs(room_a["area_m2"] - room_b["area_m2"]) <= 0.01
+    trajectory_a, trajectory_b = (np.loadtxt(d / "trajectory.txt") for d in (a, b))
+    assert trajectory_a.shape == trajectory_b.shape
+    np.testing.assert_array_equal(trajectory_a[:, 0], trajectory_b[:, 0])  # the same frames
+    np.testing.assert_allclose(trajectory_a[:, 1:], trajectory_b[:, 1:], atol=tolerance_m)
+
+
+def test_the_same_run_twice_writes_the_same_plan(walk, tmp_path):
     sim, config = walk
     for name in ("a", "b"):
         result = floorplan("map", sim, "--out", tmp_path / name, "--config", config, "--every", 2)
         assert result.returncode == 0, result.stderr
         assert not (tmp_path / name / "checkpoint.pkl").exists()  # a finished run leaves no checkpoint
-    for name in ("floorplan.json", "trajectory.txt"):
-        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+    assert_same_plan(tmp_path / "a", tmp_path / "b")
 
 
 def test_a_run_killed_mid_way_resumes_to_the_plan_of_an_uninterrupted_run(walk, tmp_path):
@@ -63,8 +91,7 @@ def test_a_run_killed_mid_way_resumes_to_the_plan_of_an_uninterrupted_run(walk, 
 
     resumed = floorplan("map", sim, "--resume", killed, "--config", config, "--every", 2)
     assert resumed.returncode == 0, resumed.stderr
-    for name in ("floorplan.json", "trajectory.txt"):
-        assert (killed / name).read_bytes() == (whole / name).read_bytes(), name
+    assert_same_plan(killed, whole)
     assert not checkpoint.exists() and not list(killed.glob(".checkpoint.pkl.*"))  # no leftovers
 
 

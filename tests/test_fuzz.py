@@ -83,10 +83,15 @@ def depth_images(draw, dtype=np.float32):
         a, b = draw(st.floats(-0.05, 0.05)), draw(st.floats(-0.05, 0.05))
         depth = 1.0 / np.clip(a * (u - K.cx) / K.fx + b * (v - K.cy) / K.fy + draw(st.floats(0.05, 3.0)), 1e-3, None)
     elif kind == "sparse":
-        depth = np.asarray(draw(arrays(np.float32, (H, W), elements=st.floats(0, 20, width=32), fill=st.just(0.0))))
+        depth = np.asarray(draw(arrays(np.float32, (H, W), elements=st.floats(0, 20, width=32, allow_subnormal=False),
+                                       fill=st.just(0.0))))
     elif kind == "extreme":
-        depth = np.asarray(draw(arrays(np.float32, (H, W), elements=st.floats(0, float(np.float32(3e38)), width=32),
-                                       fill=st.sampled_from([0.0, 1e-38, float(np.float32(3e38))]))))
+        # The extremes a float32 holds, but no subnormals: a library loaded beside numpy may set the CPU to
+        # flush them to zero, and hypothesis then refuses to draw them (seen 2026-12-18).
+        tiny = float(np.finfo(np.float32).tiny)
+        depth = np.asarray(draw(arrays(np.float32, (H, W), elements=st.floats(0, float(np.float32(3e38)), width=32,
+                                                                              allow_subnormal=False),
+                                       fill=st.sampled_from([0.0, tiny, float(np.float32(3e38))]))))
     else:  # a few flat steps: depth discontinuities everywhere
         depth = np.repeat(rng.uniform(0.3, 8.0, (H // 8, W // 8)), 8, 0).repeat(8, 1)
     missing = rng.random((H, W)) < draw(st.sampled_from([0.0, 0.0, 0.01, 0.1, 0.5, 0.99]))
@@ -112,7 +117,8 @@ def colour_images(draw):
 
 
 @settings(max_examples=max(100, EXAMPLES), deadline=None)
-@given(arrays(np.float32, (H, W), elements=st.floats(width=32, allow_nan=True, allow_infinity=True),
+@given(arrays(np.float32, (H, W),
+              elements=st.floats(width=32, allow_nan=True, allow_infinity=True, allow_subnormal=False),
               fill=st.sampled_from([0.0, 1.0, float("nan"), float("inf"), -1.0])),
        arrays(np.uint8, (H, W, 3), elements=st.integers(0, 255), fill=st.just(0)),
        st.floats(allow_nan=True, allow_infinity=True))

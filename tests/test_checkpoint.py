@@ -38,8 +38,9 @@ def assert_same_plan(a: Path, b: Path, tolerance_m: float = 1e-3) -> None:
     Not byte for byte: on some machines (seen 2026-12-18) the same run twice differs by up to 0.1 mm in
     a pose, from floating-point sums whose order depends on memory alignment and thread timing in the
     libraries (two runs without address-space randomization, on one core and with no parse worker,
-    matched to the byte; with any of the three back, they did not). A resume that took a different path -- another association, a lost keyframe -- moves walls by
-    centimetres and changes counts, which this still catches.
+    matched to the byte; with any of the three back, they did not). A resume that took a different
+    path -- another association, a lost keyframe -- moves walls by centimetres and changes counts,
+    which this still catches.
     """
     import json
 

@@ -105,6 +105,12 @@ class OdometryConfig:
     """'point_to_plane' (depth only), 'hybrid' (depth and intensity) or 'intensity'."""
     scale: float = 0.5
     """Images are resized by this factor before tracking (0.5: 320 x 240 from VGA)."""
+    depth_downsample: str = "nearest"
+    """How depth is halved for tracking: 'mean' averages each 2 x 2 block of readings that agree (halving the
+    sensor's noise, which otherwise biases point-to-plane steps short), 'nearest' keeps one reading of four."""
+    depth_block_jump: float = 0.03
+    """... a block whose readings spread more than this fraction of their depth straddles an edge and keeps
+    one reading."""
     iterations: tuple[int, ...] = (10, 5, 3)
     """Gauss-Newton iterations per pyramid level, in Open3D's order (its default)."""
     depth_max_m: float = 4.0
@@ -145,6 +151,12 @@ class OdometryConfig:
     """Threads Open3D's alignment may use (0: all cores). Its parallel reductions sum in a varying order, so
     with more than one thread the same recording tracks differently by a few micrometres per frame, and a
     long run ends in a visibly different map; 1 makes runs repeatable (and resumable: ``--resume``)."""
+
+    def __post_init__(self) -> None:
+        for key, value, allowed in (("method", self.method, ("hybrid", "intensity", "point_to_plane")),
+                                    ("depth_downsample", self.depth_downsample, ("mean", "nearest"))):
+            if value not in allowed:
+                raise ConfigError(f"mapper.odometry.{key} must be one of {', '.join(allowed)}, got {value!r}")
 
 
 @dataclass(frozen=True)

@@ -50,6 +50,8 @@ def test_override_keeps_other_defaults(tmp_path):
     ("[camera]\nfx = -5.0\n", r"focal lengths must be positive|camera"),
     ("simulation = 3\n", r"expected a table"),
     ("[simulation\n", r"not valid TOML"),
+    ("[mapper.odometry]\nmethod = \"icp\"\n", r"mapper.odometry.method must be one of hybrid"),
+    ("[mapper.odometry]\ndepth_downsample = \"median\"\n", r"depth_downsample must be one of mean, nearest"),
 ])
 def test_bad_config_names_the_file_and_key(tmp_path, text, message):
     path = tmp_path / "bad.toml"

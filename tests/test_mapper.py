@@ -286,6 +286,24 @@ def test_facing_a_blank_wall_keeps_the_predicted_slide_and_spin():
     assert np.allclose(step[:3, :3], np.eye(3), atol=1e-3)
 
 
+def test_tracking_depth_averages_agreeing_readings_and_keeps_edges():
+    from mapper.odometry import block_mean_depth
+
+    rng = np.random.default_rng(0)
+    depth = np.full((480, 640), 2.0) + rng.normal(0.0, 0.01, (480, 640))
+    depth[:, 321:] += 1.0  # a depth edge inside the blocks of columns 320-321
+    depth[100, 100] = 0.0  # a missing reading
+    halved = block_mean_depth(depth, (320, 240), 0.03)
+    assert halved.shape == (240, 320) and halved.dtype == np.float32
+    assert 0.004 < np.std(halved[:, :150]) < 0.006  # four readings: half the noise (0.01)
+    edge = halved[:, 160]  # the blocks across the edge keep one reading, never a blend of 2 and 3 m
+    assert np.all((np.abs(edge - 2.0) < 0.05) | (np.abs(edge - 3.0) < 0.05))
+    assert abs(halved[50, 50] - 2.0) < 0.03  # three valid readings still average
+    assert block_mean_depth(np.zeros((480, 640)), (320, 240), 0.03).max() == 0.0
+    odd = block_mean_depth(depth, (200, 150), 0.03)  # not half size: nearest neighbour
+    assert odd.shape == (150, 200)
+
+
 def test_a_doorway_seen_through_is_cut_out_of_the_wall():
     from mapper.observe import _seen_through
     from mapper.plan import subtract_intervals

@@ -131,6 +131,10 @@ class OdometryConfig:
     keep_prediction: bool = True
     """In such a view with no feature matches either (a blank wall), keep the constant-velocity motion along
     the directions depth cannot see (Zhang et al. 2016); False: the aligner's answer in every direction."""
+    confirm_features: bool = True
+    """In such a view, the ORB guess's motion along the blind directions is kept only when the alignment left
+    the guess within one acceleration gate (its seen part confirmed); otherwise the prediction's, and after a
+    second opinion too. False: the ORB guess's always, the second opinion's as it comes."""
     blind_damping: float = 0.8
     """... the prediction's translation shrunk by this factor each such frame (a camera that stops in front
     of a blank wall must not be carried on; 1: constant velocity)."""

@@ -147,15 +147,25 @@ class RGBDOdometry:
         if method != self._fallback and degenerate:
             method = self._fallback  # too few surface orientations to pin translation: add intensity
         transform, fitness = self._align(image, previous, guess, method)
-        if degenerate and not featured and information is not None and self.config.keep_prediction:
-            # No features either (a blank wall): the motion depth cannot see is the prediction's, its translation
-            # damped so that a camera that stops (to turn, say) in front of the wall is not carried on forever.
-            damped = guess.copy()
-            damped[:3, 3] *= self.config.blind_damping  # turning goes on, walking may have stopped
-            transform = keep_observable(damped, transform, information, self.config.degenerate_eigenvalue)
+        blind_prior = None  # where the motion depth cannot see comes from, in a degenerate view
+        if degenerate and information is not None and self.config.keep_prediction:
+            if not featured:
+                # No features (a blank wall): the prediction's, its translation damped so that a camera that stops
+                # (to turn, say) in front of the wall is not carried on forever.
+                blind_prior = guess.copy()
+                blind_prior[:3, 3] *= self.config.blind_damping  # turning goes on, walking may have stopped
+            elif self.config.confirm_features and self._gates_apart(guess, transform) > 1.0:
+                # The alignment moved the feature guess where depth can see: its blind part is no better (matches
+                # on a blank wall's noise or a carpet's speckle), and the prediction's is.
+                blind_prior = self._velocity
+        if blind_prior is not None:
+            transform = keep_observable(blind_prior, transform, information, self.config.degenerate_eigenvalue)
         coasted = self.coasted
         if self.config.max_accel_m_s2 > 0 and self._surprise(transform) > 1.0:
             transform, fitness = self._second_opinion(image, previous, guess, method, transform, fitness, information)
+            if blind_prior is not None and self.config.confirm_features:
+                # The second opinion aligns from other starts: their blind part is theirs, not the view's.
+                transform = keep_observable(blind_prior, transform, information, self.config.degenerate_eigenvalue)
         ok = self._plausible(transform, fitness)
         if not ok and self._method != self._fallback:
             # Depth alone slides along a lone plane (a wall filling the view): intensity pins it.

@@ -286,6 +286,37 @@ def test_facing_a_blank_wall_keeps_the_predicted_slide_and_spin():
     assert np.allclose(step[:3, :3], np.eye(3), atol=1e-3)
 
 
+@pytest.mark.parametrize("confirm", [True, False])
+def test_a_feature_guess_the_alignment_moved_does_not_decide_the_blind_motion(confirm):
+    from frame_parser.frame import CameraIntrinsics, RGBDFrame
+    from mapper.config import OdometryConfig
+    from mapper.odometry import RGBDOdometry
+
+    # A wall 3 m ahead and the floor 0.8 m below: sliding along x changes nothing depth sees.
+    intrinsics = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    rays_y = np.broadcast_to(((np.arange(480) - 239.5) / 525.0)[:, None], (480, 640))
+    depth = np.minimum(3.0, np.where(rays_y > 0, 0.8 / np.maximum(rays_y, 1e-9), np.inf)).astype(np.float32)
+    rgb = np.full((480, 640, 3), 128, np.uint8)
+    odometry = RGBDOdometry(intrinsics, OdometryConfig(confirm_features=confirm))
+    walk = np.eye(4)
+    walk[0, 3] = 0.03  # 3 cm per frame along the wall (0.45 m/s at 15 Hz)
+    wrong = np.eye(4)
+    wrong[0, 3], wrong[2, 3] = 0.10, 0.06  # ORB matches on noise: 10 cm along the wall and 6 cm toward it
+    guesses = iter([walk, walk, walk, wrong])
+    odometry._feature_guess = lambda frame: next(guesses)
+
+    def align(image, previous, start, method):  # what dense alignment does here: pins z, keeps the start's x
+        aligned = start.copy()
+        aligned[2, 3] = 0.0
+        return aligned, 0.9
+
+    odometry._align = align
+    steps = [odometry.track(RGBDFrame(rgb, depth, intrinsics, index / 15.0, index)) for index in range(5)]
+    assert all(abs(step.previous_from_current[0, 3] - 0.03) < 1e-6 for step in steps[1:4])  # confirmed guesses
+    last = steps[-1].previous_from_current
+    assert abs(last[2, 3]) < 1e-6 and last[0, 3] == pytest.approx(0.03 if confirm else 0.10, abs=1e-3)
+
+
 def test_tracking_depth_averages_agreeing_readings_and_keeps_edges():
     from mapper.odometry import block_mean_depth
 

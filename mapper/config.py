@@ -297,8 +297,9 @@ class MapperConfig:
     plan: PlanConfig = field(default_factory=PlanConfig)
     parse_workers: int = 1
     """Processes that parse keyframes beside the mapping loop (0: parse in the loop, one core)."""
-    parse_queue: int = 3
-    """Keyframes waiting to be parsed before the loop waits (bounds memory and the graph's lag)."""
+    parse_queue: int = 1
+    """The graph takes each keyframe's parse this many keyframes later, waiting for it then (the worker parses
+    while the loop tracks on). Fixed, so that a run does not depend on how busy the machine is."""
     checkpoint_keyframes: int = 50
     """``floorplan map`` saves its state every this many keyframes, for ``--resume`` after a crash (0: never)."""
 

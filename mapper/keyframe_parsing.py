@@ -3,9 +3,12 @@
 The per-frame parser (``frame_parser``) is the mapper's most expensive step
 and needs nothing from the graph, so ``floorplan map`` runs it in a second
 process while the first tracks odometry and updates the graph: both cores
-busy. Results come back in submission order; at most ``max_in_flight``
-keyframes are queued, so memory stays bounded and the graph lags the camera
-by at most that many keyframes.
+busy. Results come back in submission order, each exactly ``lag`` keyframes
+after its own (the loop waits for it then): so memory stays bounded, and
+the graph takes every parse at the same point of the sequence however
+fast the worker happens to be. Taking results whenever they were done
+made a run depend on the machine's load: the same tour mapped on a busy
+machine took other associations and ended in a visibly different plan.
 
 The worker returns the small :class:`~mapper.observe.KeyframeObservation`
 (planes, stretches, floor fan), not the whole ``FrameParse``: it is the
@@ -114,8 +117,10 @@ class KeyframeParser:
     config : Config
     workers : int
         Worker processes; 0 parses synchronously in the caller.
-    max_in_flight : int
-        Keyframes queued before :meth:`submit` waits for the oldest.
+    lag : int
+        A keyframe's result is returned by the :meth:`submit` of the keyframe
+        this many later (which waits for it); in-process parsing keeps the
+        same lag, so that both map alike.
     stages : bool
         Results carry the parser's label images too (see :func:`parse_keyframe`).
 
@@ -129,10 +134,10 @@ class KeyframeParser:
     ...         use(done_key, result[0])
     """
 
-    def __init__(self, config: Config, workers: int = 1, max_in_flight: int = 3, stages: bool = False) -> None:
+    def __init__(self, config: Config, workers: int = 1, lag: int = 1, stages: bool = False) -> None:
         self.config = config
         self.stages = stages
-        self.max_in_flight = max(1, int(max_in_flight))
+        self.lag = max(1, int(lag))
         self._pending: deque[tuple[int, Future | _Done]] = deque()
         self._pool = None
         if workers > 0:
@@ -142,13 +147,13 @@ class KeyframeParser:
                 self._pool.submit(_ready).result()  # start the worker now, with the environment above
 
     def submit(self, key: int, frame) -> list:
-        """Queue ``frame`` (keyframe ``key``); return the results ready now, oldest first."""
+        """Queue ``frame`` (keyframe ``key``); return the result of the keyframe ``lag`` before it, if any."""
         if self._pool is None:
             self._pending.append((key, _Done(parse_keyframe(frame, self.config, self.stages))))
         else:
             self._pending.append((key, self._pool.submit(_parse_in_worker, frame)))
         ready = []
-        while self._pending and (self._pending[0][1].done() or len(self._pending) > self.max_in_flight):
+        while len(self._pending) > self.lag:
             done_key, future = self._pending.popleft()
             ready.append((done_key, future.result()))
         return ready

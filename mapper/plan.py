@@ -105,6 +105,10 @@ class WallEvidence:
 THROUGH_MERGE_M = 0.05
 """Seen-through stretches closer than this are one opening, m."""
 
+T_JUNCTION_M = 0.2
+"""A wall measured this far past a perpendicular wall's line runs on there (a T-junction): no corner snap cuts
+it back, m. Less is what a few centimetres of pose error make of an L-corner's overshoot."""
+
 
 def subtract_intervals(pieces: list[list[float]], holes: list[list[float]]) -> list[list[float]]:
     """Intervals ``pieces`` minus the intervals ``holes`` (both lists of [lo, hi])."""
@@ -334,7 +338,13 @@ def _trim_overhangs(lines: list, overhang_m: float, reach_m: float, thickness_m:
 
 
 def _snap_corners(lines: list, snap_m: float) -> None:
-    """Move wall ends near a perpendicular wall's line onto the corner (in place); the nearest line wins."""
+    """Move wall ends near a perpendicular wall's line onto the corner (in place); the nearest line wins.
+
+    An end moves outward onto a corner freely, but inward only as far as
+    what keyframes measured on the wall: a perpendicular wall that meets
+    this one short of a door jamb (a T-junction, a room's side wall behind
+    the corridor's) must not take the stretch of wall between them with it.
+    """
     for e, coordinate, pieces in lines:
         # The other wall must reach (within snap) the point where the two lines cross.
         crossing = [other_coordinate for other, other_coordinate, other_pieces in lines
@@ -342,11 +352,18 @@ def _snap_corners(lines: list, snap_m: float) -> None:
         if not crossing:
             continue
         crossing = np.array(crossing)
+        measured = union_intervals(e.measured, THROUGH_MERGE_M, 0.0)
         for piece in pieces:
             for end in (0, 1):
                 distance = np.abs(crossing - piece[end])
                 if distance.min() <= snap_m:
-                    piece[end] = float(crossing[distance.argmin()])
+                    corner = float(crossing[distance.argmin()])
+                    if (corner > piece[0]) if end == 0 else (corner < piece[1]):  # shrinking the piece
+                        lo, hi = sorted((corner, piece[end]))
+                        seen = sum(max(0.0, min(hi, m_hi) - max(lo, m_lo)) for m_lo, m_hi in measured)
+                        if seen >= T_JUNCTION_M:  # measured wall past the corner: a T-junction, it stays
+                            continue
+                    piece[end] = corner
         for piece in pieces:
                 if piece[0] > piece[1]:
                     piece[0], piece[1] = piece[1], piece[0]

@@ -380,6 +380,22 @@ def test_a_wall_end_snaps_to_the_nearest_perpendicular_wall():
     assert wall[2][0][0] == 0.0  # onto the corner, not onto the cabinet
 
 
+def test_a_corner_snap_does_not_cut_measured_wall_at_a_t_junction():
+    from mapper.plan import _snap_corners
+
+    def evidence(axis, sign, coordinate, measured=((0.0, 0.0),)):
+        return WallEvidence(0, axis, sign, sign * coordinate, np.zeros((0, 2)), frozenset({0}), 2.5,
+                            measured=np.array(measured, float))
+
+    # A corridor wall measured up to a door jamb at x = 2.6; a room's side wall behind it meets its line at 2.25.
+    corridor = [evidence(1, 1.0, 0.0, [[0.0, 2.6]]), 0.0, [[0.0, 2.6]]]
+    overshoot = [evidence(1, 1.0, 3.0, [[0.0, 2.33]]), 3.0, [[0.0, 2.33]]]  # an L-corner, 8 cm past
+    side = [evidence(0, 1.0, 2.25), 2.25, [[-3.0, 3.1]]]
+    _snap_corners([corridor, overshoot, side], 0.5)
+    assert corridor[2][0] == [0.0, 2.6]  # the wall up to the jamb stays
+    assert overshoot[2][0] == [0.0, 2.25]  # the overshoot snaps onto the corner
+
+
 def test_a_wall_running_on_past_an_outside_corner_is_cut_back_but_not_past_a_partition():
     def evidence(j, axis, sign, coordinate, stretches):
         return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5)

@@ -284,6 +284,9 @@ class PlanConfig:
     """A room's outline runs along walls for at least this share (floor seen through a door is not a room)."""
     seal_m: float = 0.2
     """Rooms are cut by walls drawn this much longer at each end (a corner missed by a little still closes), m."""
+    min_ceiling_readings: int = 3
+    """A room's ceiling height is the median of what keyframes inside it measured when at least this many did;
+    with fewer, the building's median (one door lintel seen from below is no room's ceiling)."""
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,8 @@ n the unit 2D normal pointing into the space it was seen from.
    walls, each ray cut where it crosses a wall of the plan: no floor is seen
    through a wall) rasterized, walls and door gaps drawn across it as barriers; each
    connected piece of free floor large enough, and outlined mostly by walls,
-   is a room, its outline a polygon, its ceiling the median ceiling height seen from inside it.
+   is a room, its outline a polygon, its ceiling the median ceiling height seen from inside it (the
+   building's median where fewer than ``min_ceiling_readings`` keyframes in it saw the ceiling).
 """
 
 from __future__ import annotations
@@ -514,6 +515,10 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
             px = to_px(xy)
             if height is not None and 0 <= px[1] < mask.shape[0] and 0 <= px[0] < mask.shape[1] and mask[px[1], px[0]]:
                 heights.append(height)
+        if len(heights) < config.min_ceiling_readings:
+            # Few keyframes saw this room's ceiling, and a door's lintel seen from below is a ceiling to the
+            # parser (2.12 m in a 2.65 m building): the building's readings decide instead.
+            heights = [height for _, height in cameras_w if height is not None]
         rooms.append(PlanRoom(len(rooms), tuple((float(x), float(y)) for x, y in polygon), area,
                               float(np.median(heights)) if heights else None))
     return rooms

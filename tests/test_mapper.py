@@ -380,6 +380,21 @@ def test_a_wall_end_snaps_to_the_nearest_perpendicular_wall():
     assert wall[2][0][0] == 0.0  # onto the corner, not onto the cabinet
 
 
+def test_a_room_whose_ceiling_few_keyframes_saw_takes_the_buildings():
+    def evidence(j, axis, sign, coordinate, stretches):
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5)
+
+    walls = [evidence(0, 0, 1.0, 0.0, [[0.0, 4.0]]), evidence(1, 0, -1.0, 6.0, [[0.0, 4.0]]),
+             evidence(2, 1, 1.0, 0.0, [[0.0, 6.0]]), evidence(3, 1, -1.0, 4.0, [[0.0, 6.0]])]
+    fan = np.array([[0.0, 0.0], [6.0, 0.0], [6.0, 4.0], [0.0, 4.0]])
+    # Inside the room one keyframe under the door saw its lintel (2.12 m); elsewhere three saw the 2.65 m ceiling.
+    cameras = [(np.array([3.0, 2.0]), 2.12)] + [(np.array([20.0, 20.0 + k]), 2.65) for k in range(3)]
+    plan = build_plan(walls, [fan], cameras, AssociationConfig(), PlanConfig())
+    assert len(plan.rooms) == 1 and plan.rooms[0].ceiling_height == 2.65
+    trusting = build_plan(walls, [fan], cameras, AssociationConfig(), PlanConfig(min_ceiling_readings=1))
+    assert trusting.rooms[0].ceiling_height == 2.12
+
+
 def test_a_corner_snap_does_not_cut_measured_wall_at_a_t_junction():
     from mapper.plan import _snap_corners
 

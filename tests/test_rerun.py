@@ -1,5 +1,6 @@
 """``floorplan map --rerun``: the recording is written, read back with rerun's own tools, and holds the run."""
 
+import os
 import re
 import shutil
 import subprocess
@@ -31,6 +32,14 @@ def rerun_cli() -> str:
     found = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
     assert found, "the rerun-sdk package installs the rerun command next to python"
     return found
+
+
+def _group_alive(group: int) -> bool:
+    try:
+        os.killpg(group, 0)
+        return True
+    except ProcessLookupError:
+        return False
 
 
 def test_map_writes_a_rerun_recording_that_rerun_reads_back(tmp_path):
@@ -65,8 +74,17 @@ def test_map_streams_to_a_running_viewer_with_connect(tmp_path):
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
     saved = tmp_path / "received.rrd"
+    # The rerun command is a Python wrapper around the viewer binary: signal the whole process group, or the
+    # binary outlives the test (orphaned, serving on its port after make test has finished).
     server = subprocess.Popen([rerun_cli(), "--serve-grpc", "--port", str(port), "--save", str(saved)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+
+    def signal_group(number: int) -> None:
+        try:
+            os.killpg(server.pid, number)
+        except ProcessLookupError:
+            pass
+
     try:
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline:  # wait until the server listens
@@ -79,16 +97,20 @@ def test_map_streams_to_a_running_viewer_with_connect(tmp_path):
         assert result.returncode == 0, result.stderr
         time.sleep(1.0)
     finally:
-        server.send_signal(signal.SIGINT)  # the server finishes the file on Ctrl-C
+        signal_group(signal.SIGINT)  # the server finishes the file on Ctrl-C
         # In a full make test it has sat out the Ctrl-C (twice on 2026-12-16, not when run alone): then it is
         # stopped harder; what it wrote as the data arrived is checked below either way.
-        for stop in (lambda: None, server.terminate, server.kill):
+        for stop in (lambda: None, lambda: signal_group(signal.SIGTERM), lambda: signal_group(signal.SIGKILL)):
             stop()
             try:
                 server.wait(timeout=30)
                 break
             except subprocess.TimeoutExpired:
                 continue
+        deadline = time.monotonic() + 30  # the viewer binary may still be finishing the file
+        while time.monotonic() < deadline and _group_alive(server.pid):
+            time.sleep(0.2)
+        signal_group(signal.SIGKILL)
     printed = subprocess.run([rerun_cli(), "rrd", "print", str(saved)], capture_output=True, text=True, timeout=120)
     entities = set(re.findall(r" - (/\S+) - data columns", printed.stdout))
     assert {"/world/camera", "/world/camera/image/layout", "/world/plan"} <= entities

@@ -32,7 +32,6 @@ from frame_parser.open3d_loader import import_open3d
 from mapper.config import KeyframeConfig, OdometryConfig
 
 
-
 @dataclass(frozen=True)
 class OdometryStep:
     """The motion between two consecutive frames.

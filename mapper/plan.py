@@ -492,6 +492,7 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
     count, labels = cv2.connectedComponents(open_floor.astype(np.uint8), connectivity=4)
     min_cells = config.min_room_area_m2 / cell**2
     rooms = []
+    building_heights = [height for _, height in cameras_w if height is not None]
     for label in range(1, count):
         mask = labels == label
         if mask.sum() < min_cells:
@@ -518,7 +519,7 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
         if len(heights) < config.min_ceiling_readings:
             # Few keyframes saw this room's ceiling, and a door's lintel seen from below is a ceiling to the
             # parser (2.12 m in a 2.65 m building): the building's readings decide instead.
-            heights = [height for _, height in cameras_w if height is not None]
+            heights = building_heights
         rooms.append(PlanRoom(len(rooms), tuple((float(x), float(y)) for x, y in polygon), area,
                               float(np.median(heights)) if heights else None))
     return rooms

@@ -187,6 +187,10 @@ class WallsConfig:
     low_band_m: tuple[float, float] = (0.1, 1.0)
     """Heights above the floor of a wall's *lower part*, whose stretches add interval end points
     (a doorway under a seen lintel; ours), m."""
+    backdrop_merge_rel: float = 0.04
+    """A backdrop face this close to an observed parallel wall on its side of the camera, as a
+    fraction of its distance, is that wall and is not added again (ours: two labels for one
+    plane split its pixels between them; 0 = the paper's four faces always)."""
 
 
 @dataclass(frozen=True)

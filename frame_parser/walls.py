@@ -182,10 +182,21 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     x0, x1, y0, y1 = frame.backdrop_m
     top = frame.ceiling_height_m or height
     for axis, position in ((AXIS_X, x0), (AXIS_X, x1), (AXIS_Y, y0), (AXIS_Y, y1)):
-        if abs(position) < 1e-3:
+        if abs(position) < 1e-3 or coincides_with_observed(axis, position, walls, config.backdrop_merge_rel):
             continue
         walls.append(Wall(len(walls), axis, float(position), (), True, (), (0.0, float(top)), 0))
     return WallSet(tuple(walls), labels)
+
+
+def coincides_with_observed(axis: int, position_m: float, walls: list[Wall], tolerance_rel: float) -> bool:
+    """A backdrop face at ``position_m`` is an observed wall of ``walls``: parallel, on the same side
+    of the camera, within ``tolerance_rel`` of its distance (ours).
+
+    The box face lies at the farthest point, the wall at its points' median: at range r they
+    differ by about 1.5 % of r (disparity noise), other walls by 5 % and more.
+    """
+    return any(w.axis == axis and np.sign(w.position_m) == np.sign(position_m)
+               and abs(w.position_m - position_m) <= tolerance_rel * abs(position_m) for w in walls)
 
 
 def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float | None = None) -> set[int]:

@@ -180,3 +180,21 @@ def test_walls_without_the_furniture_are_renumbered_and_relabelled():
     kept, relabelled = _without(walls, labels, {0, 2})
     assert [w.wall_id for w in kept] == [0, 1] and [w.position_m for w in kept] == [3.0, -2.0]
     assert relabelled.tolist() == [[-1, 0, -1, 1, -1]]
+
+
+def test_a_backdrop_face_on_an_observed_wall_is_that_wall(parsed_views):
+    from frame_parser.walls import Wall, coincides_with_observed
+
+    far = Wall(0, 1, 4.0, ((0.5, 3.0),), False, (), (0.0, 2.5), 1000)
+    # The box's face at the farthest point lies ~1.5 % of the range behind the wall's median.
+    assert coincides_with_observed(1, 4.06, [far], 0.04)
+    assert not coincides_with_observed(1, 4.4, [far], 0.04)   # a room beyond, seen through a door
+    assert not coincides_with_observed(1, -4.06, [far], 0.04)  # behind the camera
+    assert not coincides_with_observed(0, 4.06, [far], 0.04)   # the other axis
+    assert not coincides_with_observed(1, 4.06, [far], 0.0)    # the paper: four faces always
+    _, parses = parsed_views
+    for parse in parses:
+        observed = list(parse.walls.observed)
+        for face in parse.walls.walls[len(observed):]:
+            assert face.backdrop
+            assert not coincides_with_observed(face.axis, face.position_m, observed, 0.04)

@@ -176,6 +176,10 @@ class WallsConfig:
     """... when the wall behind it is this far behind it, m."""
     protrusion_gap_m: float = 0.1
     """... and shows within this of its ends (beyond what its own side face hides), m."""
+    protrusion_edge_floor_m: float = 0.4
+    """... where the image's side border cuts such a plane, the wall behind need not show beyond
+    that end if the plane is seen down to this height above the floor (tall furniture at the edge
+    of the view), m (ours; negative = the wall behind must show at both ends)."""
     bin_m: float = 0.05
     """Histogram bin along a wall for finding its segments, m."""
     min_bin_points: int = 4

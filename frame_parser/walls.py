@@ -149,6 +149,7 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             groups.append([piece])
 
     walls = []
+    at_border: dict[int, tuple[bool, bool]] = {}  # wall index -> its (first, last) end is cut by the image's side
     for group in groups:
         axis = group[0][0]
         coords = np.concatenate([p[4] for p in group])
@@ -172,11 +173,13 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         low = (above_floor >= config.low_band_m[0]) & (above_floor <= config.low_band_m[1])
         index = len(walls)
         labels[mask] = index
+        if config.protrusion_edge_floor_m >= 0:
+            at_border[index] = ends_at_image_border(mask, segments, axis, position, rotation)
         walls.append(Wall(index, axis, position, segments, False, tuple(sorted(p[2] for p in group)),
                           (float(z0), float(z1)), int(sum(len(p[3]) for p in group)),
                           wall_segments(run[low], config, weight=step)))
     if config.protrusion_width_m[1] > 0:
-        furniture = protrusions(walls, config, frame.ceiling_height_m)
+        furniture = protrusions(walls, config, frame.ceiling_height_m, at_border)
         if furniture:
             walls, labels = _without(walls, labels, furniture)
     x0, x1, y0, y1 = frame.backdrop_m
@@ -199,7 +202,29 @@ def coincides_with_observed(axis: int, position_m: float, walls: list[Wall], tol
                and abs(w.position_m - position_m) <= tolerance_rel * abs(position_m) for w in walls)
 
 
-def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float | None = None) -> set[int]:
+def ends_at_image_border(mask: np.ndarray, segments: tuple[tuple[float, float], ...], axis: int, position_m: float,
+                         camera_from_manhattan: np.ndarray, border_px: int = 3) -> tuple[bool, bool]:
+    """(first, last): the image's left or right border cuts the wall at its first / last segment end.
+
+    ``mask`` (H, W) bool holds the wall's pixels; its ends are the first segment's start and the
+    last segment's end along the wall, which of them lies left in the image is read off their
+    projections.
+    """
+    left, right = bool(mask[:, :border_px].any()), bool(mask[:, -border_px:].any())
+    if not (left or right):
+        return (False, False)
+    ends_m = np.zeros((2, 3))
+    ends_m[:, axis] = position_m
+    ends_m[:, 1 - axis] = (segments[0][0], segments[-1][1])
+    ends_c = ends_m @ camera_from_manhattan.T  # at the camera's height: only the image column matters
+    if not np.all(ends_c[:, 2] > 1e-6):
+        return (False, False)
+    first_left = ends_c[0, 0] / ends_c[0, 2] < ends_c[1, 0] / ends_c[1, 2]
+    return ((left and first_left) or (right and not first_left), (right and first_left) or (left and not first_left))
+
+
+def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float | None = None,
+                at_border: dict[int, tuple[bool, bool]] | None = None) -> set[int]:
     """Walls that are furniture standing in front of a wall seen on both sides of it (ours).
 
     A narrow plane (its observed extent within ``protrusion_width_m``)
@@ -208,7 +233,12 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
     when the wall behind shows just beyond both of its ends, as seen from the
     camera (the wall's segments projected onto the plane's, through the
     camera; the gap allowed at each end is what the plane's own side face
-    can hide, plus ``protrusion_gap_m``). The perpendicular walls that join
+    can hide, plus ``protrusion_gap_m``). At an end the image's side border cuts
+    (``at_border``: wall index -> (first end, last end)), the wall behind need
+    not show, when the plane is seen down to ``protrusion_edge_floor_m`` above
+    the floor: tall furniture at the edge of the view stands on the floor,
+    while a wall close by shows a band of itself and a soffit hangs from above.
+    The wall behind must show beyond one end at least. The perpendicular walls that join
     its ends to the wall behind -- its side faces -- go with it. A plane that
     reaches the seen ceiling is kept (a chimney breast, a column). Paper
     Sec. II-D counts tall cabinets and partitions as walls; the ground truth
@@ -231,6 +261,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
             continue
         if ceiling_height_m is not None and near.z_range_m[1] > ceiling_height_m - 2 * config.free_top_margin_m:
             continue
+        cut0, cut1 = (at_border or {}).get(near.wall_id, (False, False))
+        stands_on_floor = 0 <= config.protrusion_edge_floor_m and near.z_range_m[0] <= config.protrusion_edge_floor_m
         for back in walls:
             if back.axis != near.axis or np.sign(back.position_m) != np.sign(near.position_m):
                 continue
@@ -243,6 +275,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
             reach1 = abs(n1) * (1 - ratio) + gap
             left = any(q0 < n0 - gap and q1 >= n0 - reach0 for q0, q1 in projected)
             right = any(q1 > n1 + gap and q0 <= n1 + reach1 for q0, q1 in projected)
+            if stands_on_floor:
+                left, right = left or (right and cut0), right or (left and cut1)
             if not (left and right):
                 continue
             found.add(near.wall_id)

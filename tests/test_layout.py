@@ -198,3 +198,33 @@ def test_a_backdrop_face_on_an_observed_wall_is_that_wall(parsed_views):
         for face in parse.walls.walls[len(observed):]:
             assert face.backdrop
             assert not coincides_with_observed(face.axis, face.position_m, observed, 0.04)
+
+
+def test_tall_furniture_cut_by_the_image_border_needs_the_wall_behind_on_one_side_only():
+    import dataclasses
+
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import protrusions
+
+    config = WallsConfig()
+    one_side = _cabinet_scene(0.6, back_segments=((-2.0, 0.1),))  # the wall behind shows left of it only
+    assert protrusions(one_side, config) == set()
+    assert protrusions(one_side, config, at_border={0: (False, True)}) == {0, 2}  # its right end leaves the image
+    assert protrusions(one_side, config, at_border={0: (True, False)}) == set()  # the wrong end is cut
+    hanging = [dataclasses.replace(one_side[0], z_range_m=(0.7, 1.9))] + one_side[1:]  # a band, not on the floor
+    assert protrusions(hanging, config, at_border={0: (False, True)}) == set()
+    assert protrusions(one_side, WallsConfig(protrusion_edge_floor_m=-1.0), at_border={0: (False, True)}) == set()
+    nowhere = _cabinet_scene(0.6, back_segments=((-2.0, -1.0),))  # the wall behind shows at neither end
+    assert protrusions(nowhere, config, at_border={0: (True, True)}) == set()
+
+
+def test_which_end_of_a_wall_the_image_border_cuts():
+    from frame_parser.walls import ends_at_image_border
+
+    level = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])  # camera_from_manhattan: x right, y forward, z up
+    mask = np.zeros((48, 64), bool)
+    mask[10:40, 50:] = True  # the wall y = 2.5 from x = 0.5 to x = 3: it leaves the image on the right
+    assert ends_at_image_border(mask, ((0.5, 3.0),), 1, 2.5, level) == (False, True)
+    mask = mask[:, ::-1]  # mirrored: the wall from x = -3 to -0.5 leaves on the left, at its first end
+    assert ends_at_image_border(mask, ((-3.0, -0.5),), 1, 2.5, level) == (True, False)
+    assert ends_at_image_border(np.zeros((48, 64), bool), ((0.5, 3.0),), 1, 2.5, level) == (False, False)

@@ -167,6 +167,8 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         if free_top_fraction(mask, depth_m, points_at, rotation, axis, position, config) > config.max_free_top_fraction:
             continue
         segments = wall_segments(run, config, weight=step)
+        if not segments:  # a narrow wall (a door jamb seen at a slant): its one short stretch is its segment
+            segments = wall_segments(run, config, weight=step, min_length_m=config.min_width_m)
         if not segments:
             continue
         above_floor = coords[:, 2] + height
@@ -303,11 +305,14 @@ def _without(walls: list[Wall], labels: np.ndarray, dropped: set[int]) -> tuple[
     return [dataclasses.replace(w, wall_id=i) for i, w in enumerate(kept)], labels
 
 
-def wall_segments(run_m: np.ndarray, config: WallsConfig, weight: float = 1.0) -> tuple[tuple[float, float], ...]:
+def wall_segments(run_m: np.ndarray, config: WallsConfig, weight: float = 1.0,
+                  min_length_m: float | None = None) -> tuple[tuple[float, float], ...]:
     """Contiguous stretches of positions along a wall (histogram, small gaps closed).
 
-    ``weight``: pixels each position stands for (the positions may be a sample).
+    ``weight``: pixels each position stands for (the positions may be a sample);
+    ``min_length_m``: shorter stretches are dropped (``config.min_segment_m`` if None).
     """
+    min_length_m = config.min_segment_m if min_length_m is None else min_length_m
     if len(run_m) == 0:
         return ()
     lo = np.floor(run_m.min() / config.bin_m)
@@ -329,7 +334,7 @@ def wall_segments(run_m: np.ndarray, config: WallsConfig, weight: float = 1.0) -
     out = []
     for a, b in segments:
         s0, s1 = (lo + a) * config.bin_m, (lo + b + 1) * config.bin_m
-        if s1 - s0 >= config.min_segment_m:
+        if s1 - s0 >= min_length_m:
             out.append((float(s0), float(s1)))
     return tuple(out)
 

@@ -228,3 +228,14 @@ def test_which_end_of_a_wall_the_image_border_cuts():
     mask = mask[:, ::-1]  # mirrored: the wall from x = -3 to -0.5 leaves on the left, at its first end
     assert ends_at_image_border(mask, ((-3.0, -0.5),), 1, 2.5, level) == (True, False)
     assert ends_at_image_border(np.zeros((48, 64), bool), ((0.5, 3.0),), 1, 2.5, level) == (False, False)
+
+
+def test_a_door_jamb_seen_at_a_slant_keeps_its_one_short_stretch():
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import wall_segments
+
+    config = WallsConfig()
+    jamb = np.linspace(-1.47, -1.37, 400)  # 10 cm of a 15 cm jamb: wider than min_width_m, shorter than min_segment_m
+    assert wall_segments(jamb, config) == ()
+    (segment,) = wall_segments(jamb, config, min_length_m=config.min_width_m)
+    assert segment[0] <= -1.47 and segment[1] >= -1.37 and segment[1] - segment[0] < config.min_segment_m

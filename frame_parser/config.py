@@ -187,7 +187,8 @@ class WallsConfig:
     max_gap_m: float = 0.15
     """Gaps up to this close within a segment, m."""
     min_segment_m: float = 0.15
-    """Shorter segments are dropped, m."""
+    """Shorter segments are dropped, m; a wall left with none keeps those of ``min_width_m`` or more
+    (a door jamb seen at a slant)."""
     low_band_m: tuple[float, float] = (0.1, 1.0)
     """Heights above the floor of a wall's *lower part*, whose stretches add interval end points
     (a doorway under a seen lintel; ours), m."""

@@ -21,13 +21,14 @@
 
 The labelled intervals, with walls standing on the floor up to the ceiling,
 are the 2.5D model; :func:`render_layout` turns it into per-pixel labels and
-depth, walls behind furniture included.
+depth, walls behind furniture included (pixel by pixel, compiled with numba).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from frame_parser.config import LayoutConfig, SensorConfig
@@ -383,32 +384,46 @@ def render_layout(intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: Wa
     rotation = frame.camera_from_manhattan
     right_c = rotation[:, :2] @ intervals.right_m  # a = (x, y, 1) . right_c
     forward_c = rotation[:, :2] @ intervals.forward_m
-    side = [np.cos(start) * right_c - np.sin(start) * forward_c for start in starts[1:]]  # (3,) each
-    # Every pixel, in single precision; in bands of rows, so that the temporaries stay small.
-    band_rows = max(1, 16384 // w)
-    for top in range(0, h, band_rows):
-        band = slice(top, min(top + band_rows, h))
-        band_labels, band_depth = labels[band], depth[band]
-        rays_m = pixel_rays(intrinsics, frame.camera_from_manhattan, dtype=np.float32, rows=band)
-        span = np.zeros(rays_m.shape[:2], np.intp)  # the last span starting at or before the ray (the first if none)
-        for c in side:
-            span += (column_x * c[0])[None, :] >= -(row_y[band] * c[1] + c[2])[:, None]
-        wall_of_pixel = span_wall[span]
-        along = np.where(span_along_x[span], rays_m[..., 0], rays_m[..., 1])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t_wall = span_position[span] / along
-        t_wall = np.where(t_wall > 1e-6, t_wall, np.float32(np.inf))
-        height = frame.camera_height_m + t_wall * rays_m[..., 2]
-        on_wall = np.isfinite(t_wall) & (height >= 0.0) & (height <= layout.ceiling_height_m)
-        band_labels[on_wall] = (10 + wall_of_pixel[on_wall]).astype(np.uint16)
-        band_depth[on_wall] = t_wall[on_wall]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t_floor = -frame.camera_height_m / rays_m[..., 2]
-            t_ceiling = (layout.ceiling_height_m - frame.camera_height_m) / rays_m[..., 2]
-        floor = ~on_wall & (rays_m[..., 2] < 0) & (t_floor > 0) & (t_floor < t_wall)
-        ceiling = ~on_wall & (rays_m[..., 2] > 0) & (t_ceiling > 0) & (t_ceiling < t_wall)
-        band_labels[floor] = LABEL_FLOOR
-        band_depth[floor] = t_floor[floor]
-        band_labels[ceiling] = LABEL_CEILING
-        band_depth[ceiling] = t_ceiling[ceiling]
+    side = np.array([np.cos(start) * right_c - np.sin(start) * forward_c for start in starts[1:]]).reshape(-1, 3)
+    # Every pixel, in single precision (the rays as pixel_rays(..., dtype=np.float32) makes them).
+    _render_pixels(column_x, row_y, rotation.astype(np.float32), side, span_wall, span_position, span_along_x,
+                   np.float32(frame.camera_height_m), np.float32(layout.ceiling_height_m),
+                   np.float32(layout.ceiling_height_m - frame.camera_height_m), labels, depth)
     return labels, depth
+
+
+@numba.njit(cache=True, nogil=True)
+def _render_pixels(column_x, row_y, rotation, side, span_wall, span_position, span_along_x, camera_height,
+                   ceiling_height, above_camera, labels, depth):  # pragma: no cover - compiled
+    """Fill ``labels`` and ``depth`` (H, W) pixel by pixel; see :func:`render_layout`."""
+    u, v = column_x.astype(np.float32), row_y.astype(np.float32)
+    for row in range(labels.shape[0]):
+        ray_row = np.empty(3, np.float32)
+        for k in range(3):
+            ray_row[k] = v[row] * rotation[1, k] + rotation[2, k]
+        for col in range(labels.shape[1]):
+            span = 0
+            for s in range(side.shape[0]):  # the last span starting at or before the ray (the first if none)
+                if column_x[col] * side[s, 0] >= -(row_y[row] * side[s, 1] + side[s, 2]):
+                    span += 1
+            ray_x = u[col] * rotation[0, 0] + ray_row[0]
+            ray_y = u[col] * rotation[0, 1] + ray_row[1]
+            ray_z = u[col] * rotation[0, 2] + ray_row[2]
+            along = ray_x if span_along_x[span] else ray_y
+            t_wall = span_position[span] / along if along != 0 else np.float32(np.inf)
+            if not t_wall > np.float32(1e-6):
+                t_wall = np.float32(np.inf)
+            height = camera_height + t_wall * ray_z
+            if np.isfinite(t_wall) and height >= 0 and height <= ceiling_height:
+                labels[row, col] = 10 + span_wall[span]
+                depth[row, col] = t_wall
+            elif ray_z < 0:
+                t_floor = -camera_height / ray_z
+                if t_floor > 0 and t_floor < t_wall:
+                    labels[row, col] = LABEL_FLOOR
+                    depth[row, col] = t_floor
+            elif ray_z > 0:
+                t_ceiling = above_camera / ray_z
+                if t_ceiling > 0 and t_ceiling < t_wall:
+                    labels[row, col] = LABEL_CEILING
+                    depth[row, col] = t_ceiling

@@ -18,12 +18,17 @@ only the rest (and what the fit leaves over) go through RANSAC.
 
 The inlier band is a multiple of the sensor's disparity noise: with
 sigma_Z = k Z^2, sigma_w = sigma_Z / Z^2 = k, the same at every depth.
+
+The loops over pixels (the sort of pixels by region, the per-region sums of
+the normal equations, RANSAC's scoring and refits, the final fits) are
+compiled with numba; they add in the same order as the numpy they replaced.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from frame_parser.config import PlanesConfig, SensorConfig
@@ -133,26 +138,42 @@ def fit_affine_groups(group: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.nda
     ok : (n_groups,) bool
         Groups with at least 3 samples and a well-conditioned system.
     """
-    group = np.ascontiguousarray(group, np.intp)  # bincount's index type: converted once, not per sum
-    if weight is not None and not np.all(weight):
-        keep = np.asarray(weight, bool)
-        group, u, v, w = group[keep], u[keep], v[keep], w[keep]
-
-    def total(x):
-        return np.bincount(group, weights=x, minlength=n_groups)
-
-    su, sv, n = total(u), total(v), np.bincount(group, minlength=n_groups).astype(np.float64)
+    keep = np.ones(len(group), bool) if weight is None else np.asarray(weight, bool)
+    sums = _group_sums(np.asarray(group, np.int64), u, v, w, keep, n_groups)  # (n_groups, 9)
+    n = sums[:, 8]
     normal = np.empty((n_groups, 3, 3))
-    normal[:, 0, 0], normal[:, 1, 1], normal[:, 2, 2] = total(u * u), total(v * v), n
-    normal[:, 0, 1] = normal[:, 1, 0] = total(u * v)
-    normal[:, 0, 2] = normal[:, 2, 0] = su
-    normal[:, 1, 2] = normal[:, 2, 1] = sv
-    rhs = np.stack([total(u * w), total(v * w), total(w)], axis=1)
+    normal[:, 0, 0], normal[:, 1, 1], normal[:, 2, 2] = sums[:, 0], sums[:, 3], n
+    normal[:, 0, 1] = normal[:, 1, 0] = sums[:, 1]
+    normal[:, 0, 2] = normal[:, 2, 0] = sums[:, 2]
+    normal[:, 1, 2] = normal[:, 2, 1] = sums[:, 4]
+    rhs = sums[:, 5:8]
     ok = (n >= 3) & (np.abs(np.linalg.det(normal)) > 1e-12 * np.maximum(n, 1) ** 3)
     models = np.zeros((n_groups, 3))
     if ok.any():
         models[ok] = np.linalg.solve(normal[ok], rhs[ok][..., None])[..., 0]
     return models, ok
+
+
+@numba.njit(cache=True, nogil=True)
+def _group_sums(group, u, v, w, keep, n_groups):  # pragma: no cover - compiled
+    """(n_groups, 9) sums of u u, u v, u, v v, v, u w, v w, w and the count over the kept samples of each group.
+
+    Sample by sample in input order, as ``np.bincount`` adds.
+    """
+    sums = np.zeros((n_groups, 9))
+    for i in range(len(group)):
+        if keep[i]:
+            g, a, b, c = group[i], u[i], v[i], w[i]
+            sums[g, 0] += a * a
+            sums[g, 1] += a * b
+            sums[g, 2] += a
+            sums[g, 3] += b * b
+            sums[g, 4] += b
+            sums[g, 5] += a * c
+            sums[g, 6] += b * c
+            sums[g, 7] += c
+            sums[g, 8] += 1.0
+    return sums
 
 
 def _runs_within_band(models: np.ndarray, counts: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.ndarray,
@@ -171,18 +192,19 @@ def _runs_within_band(models: np.ndarray, counts: np.ndarray, u: np.ndarray, v: 
     Run by run with the run's coefficients as scalars (a few dozen runs), in
     one scratch buffer: no (N,) copies of the coefficients are made.
     """
-    inside = np.empty(len(w), bool)
-    residual, term = np.empty(len(w)), np.empty(len(w))
+    return _runs_within_band_kernel(np.ascontiguousarray(models, np.float64), np.asarray(counts, np.int64),
+                                    u, v, w, band)
+
+
+@numba.njit(cache=True, nogil=True)
+def _runs_within_band_kernel(models, counts, u, v, w, band):  # pragma: no cover - compiled
+    inside = np.empty(len(w), np.bool_)
     stop = 0
-    for (a, b, c), count in zip(models, counts):
-        run = slice(stop, stop + count)
-        stop += count
-        r, t = residual[run], term[run]
-        np.multiply(u[run], a, out=r)
-        r += np.multiply(v[run], b, out=t)
-        r += c
-        r -= w[run]
-        np.less(np.abs(r, out=r), band, out=inside[run])
+    for g in range(len(counts)):
+        a, b, c = models[g, 0], models[g, 1], models[g, 2]
+        for i in range(stop, stop + counts[g]):
+            inside[i] = abs(u[i] * a + v[i] * b + c - w[i]) < band  # NaN: False
+        stop += counts[g]
     return inside
 
 
@@ -207,17 +229,83 @@ def ransac_affine(u: np.ndarray, v: np.ndarray, w: np.ndarray, band: float, iter
     models = np.linalg.solve(design[good], w[picks[good]][..., None])[..., 0]  # (K', 3)
     # Score on at most 4000 points; the refit below uses all.
     sample = np.arange(n) if n <= 4000 else rng.choice(n, 4000, replace=False)
-    residual = models @ np.stack([u[sample], v[sample], np.ones(len(sample))])  # (K', S) predicted, then residual
-    residual -= w[sample]
-    counts = np.count_nonzero(np.abs(residual, out=residual) < band, axis=1)
-    model = models[int(np.argmax(counts))]
-    for _ in range(2):
+    u, v, w = (np.ascontiguousarray(x, np.float64) for x in (u, v, w))
+    status, model, inliers = _score_and_refine(models, sample, u, v, w, band)
+    if status == 1:
+        return None
+    if status == 2:  # a singular refit: the general least squares
+        for _ in range(2):
+            inliers = np.abs(model[0] * u + model[1] * v + model[2] - w) < band
+            if inliers.sum() < 3:
+                return None
+            model = fit_affine(u[inliers], v[inliers], w[inliers])
         inliers = np.abs(model[0] * u + model[1] * v + model[2] - w) < band
-        if inliers.sum() < 3:
-            return None
-        model = fit_affine(u[inliers], v[inliers], w[inliers])
-    inliers = np.abs(model[0] * u + model[1] * v + model[2] - w) < band
     return model, inliers
+
+
+@numba.njit(cache=True, nogil=True)
+def _score_and_refine(models, sample, u, v, w, band):  # pragma: no cover - compiled
+    """RANSAC's scoring and refinement: the model with most inliers among ``sample``, refitted twice on its
+    inliers among all points.
+
+    Returns (status, model, inliers): status 0 done, 1 fewer than 3 inliers, 2 a singular refit
+    (``model`` is then the best hypothesis, for the caller's general least squares).
+    """
+    best, best_count = 0, -1
+    for k in range(models.shape[0]):
+        a, b, c = models[k, 0], models[k, 1], models[k, 2]
+        count = 0
+        for i in sample:
+            if abs(a * u[i] + b * v[i] + c - w[i]) < band:
+                count += 1
+        if count > best_count:
+            best, best_count = k, count
+    model = models[best].copy()
+    inliers = np.empty(len(w), np.bool_)
+    for _ in range(3):
+        a, b, c = model[0], model[1], model[2]
+        s = np.zeros(9)
+        for i in range(len(w)):
+            inside = abs(a * u[i] + b * v[i] + c - w[i]) < band
+            inliers[i] = inside
+            if inside:
+                s[0] += u[i] * u[i]
+                s[1] += u[i] * v[i]
+                s[2] += u[i]
+                s[3] += v[i] * v[i]
+                s[4] += v[i]
+                s[5] += u[i] * w[i]
+                s[6] += v[i] * w[i]
+                s[7] += w[i]
+                s[8] += 1.0
+        if _ == 2:
+            break
+        if s[8] < 3:
+            return 1, model, inliers
+        solved, ok = _solve_normal_equations(s)
+        if not ok:
+            return 2, models[best].copy(), inliers
+        model = solved
+    return 0, model, inliers
+
+
+@numba.njit(cache=True, nogil=True)
+def _solve_normal_equations(s):  # pragma: no cover - compiled
+    """(a, b, c) from the sums of :func:`_group_sums`'s layout, by Cramer's rule; ok False when singular."""
+    m = np.array([[s[0], s[1], s[2]], [s[1], s[3], s[4]], [s[2], s[4], s[8]]])
+    r = np.array([s[5], s[6], s[7]])
+    det = (m[0, 0] * (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1]) - m[0, 1] * (m[1, 0] * m[2, 2] - m[1, 2] * m[2, 0])
+           + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0]))
+    out = np.zeros(3)
+    if not abs(det) > 1e-12 * max(s[8], 1.0) ** 3:
+        return out, False
+    for k in range(3):
+        mk = m.copy()
+        mk[:, k] = r
+        out[k] = (mk[0, 0] * (mk[1, 1] * mk[2, 2] - mk[1, 2] * mk[2, 1])
+                  - mk[0, 1] * (mk[1, 0] * mk[2, 2] - mk[1, 2] * mk[2, 0])
+                  + mk[0, 2] * (mk[1, 0] * mk[2, 1] - mk[1, 1] * mk[2, 0])) / det
+    return out, True
 
 
 def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentation: Segmentation,
@@ -244,16 +332,12 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     np.divide(1.0, depth_m, out=disparity, where=valid)  # in depth_m's precision, stored as float64
     band = max(config.inlier_sigmas * sensor.depth_noise_coeff_per_m, config.min_disparity_band_per_m)
 
-    flat_valid = np.flatnonzero(valid.ravel())
-    region = segmentation.labels.ravel()[flat_valid]
-    # Labels fit 8 or 16 bits in practice, where numpy's stable sort is a radix sort (one pass per byte).
-    key = region.astype(np.uint8) if segmentation.n_regions <= 2**8 else \
-        region.astype(np.uint16) if segmentation.n_regions <= 2**16 else region
-    order = np.argsort(key, kind="stable")
-    flat_valid, region = flat_valid[order], region[order]
+    (u_all, v_all), w_all = intrinsics.normalized_pixels(), disparity.ravel()
+    # The valid pixels sorted by region (stable: in pixel order within a region), with their u, v, w.
+    flat_valid, region, u_v, v_v, w_v = _sort_by_region(segmentation.labels.ravel(), valid.ravel(),
+                                                        max(segmentation.n_regions, 1), u_all, v_all, w_all)
     starts = np.flatnonzero(np.r_[True, region[1:] != region[:-1]]) if len(region) else np.zeros(0, np.int64)
     ends = np.r_[starts[1:], len(region)]
-    (u_all, v_all), w_all = intrinsics.normalized_pixels(), disparity.ravel()
 
     # RANSAC's first hypothesis for every region is the least-squares plane of
     # all its samples, computed for all regions at once: a region the
@@ -261,7 +345,6 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     # the fit (refined on its inliers) explains ``region_fit_fraction`` of it.
     # The others, and what the fit leaves over, are split by RANSAC.
     n_regions = int(region.max()) + 1 if len(region) else 0
-    u_v, v_v, w_v = u_all[flat_valid], v_all[flat_valid], w_all[flat_valid]
     step = slice(None, None, 8)  # the hypothesis is fitted on every 8th sample, tested on all
     region_s = region[step].astype(np.intp)
     u_s, v_s, w_s = (np.ascontiguousarray(x[step]) for x in (u_v, v_v, w_v))  # contiguous for the sums
@@ -322,14 +405,40 @@ def extract_planes(depth_m: np.ndarray, intrinsics: CameraIntrinsics, segmentati
     for index, members in enumerate(sized):
         pixels = np.concatenate([group_pixels[index], *extra.get(index, [])])
         fit = pixels[::2] if len(pixels) >= 2 * config.min_points else pixels  # every 2nd pixel is plenty
-        u_fit, v_fit, w_fit = u_all[fit], v_all[fit], w_all[fit]
-        model = fit_affine(u_fit, v_fit, w_fit)
-        residual = u_fit * model[0] + v_fit * model[1] + model[2] - w_fit
+        model, rms = _fit_pixels(fit, u_all, v_all, w_all)
+        if not np.all(np.isfinite(model)):  # singular normal equations: the general least squares
+            model = fit_affine(u_all[fit], v_all[fit], w_all[fit])
+            rms = float(np.sqrt(np.mean((u_all[fit] * model[0] + v_all[fit] * model[1] + model[2] - w_all[fit]) ** 2)))
         normal, offset = plane_from_model(model)
-        planes.append(Plane(normal, offset, model, int(len(pixels)), float(np.sqrt(np.mean(residual**2)))))
+        planes.append(Plane(normal, offset, model, int(len(pixels)), float(rms)))
         labels[pixels] = index
         segment_plane[list(members)] = index
     return PlaneSet(tuple(planes), labels.reshape(h, w), segment_labels.reshape(h, w), segment_plane, band)
+
+
+@numba.njit(cache=True, nogil=True)
+def _fit_pixels(pixels, u_all, v_all, w_all):  # pragma: no cover - compiled
+    """Least-squares (a, b, c) of the pixels (flat indices) and its RMS disparity residual; NaN if singular."""
+    s = np.zeros(9)
+    for p in pixels:
+        a, b, c = u_all[p], v_all[p], w_all[p]
+        s[0] += a * a
+        s[1] += a * b
+        s[2] += a
+        s[3] += b * b
+        s[4] += b
+        s[5] += a * c
+        s[6] += b * c
+        s[7] += c
+        s[8] += 1.0
+    model, ok = _solve_normal_equations(s)
+    if not ok:
+        return np.full(3, np.nan), np.nan
+    square = 0.0
+    for p in pixels:
+        r = u_all[p] * model[0] + v_all[p] * model[1] + model[2] - w_all[p]
+        square += r * r
+    return model, np.sqrt(square / max(len(pixels), 1))
 
 
 def _padded_samples(pixels: list[np.ndarray], count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -414,3 +523,24 @@ def _absorb_small_regions(segment_labels, flat_valid, region, starts, ends, mode
     for r in np.flatnonzero(share[np.arange(len(pieces)), best] >= fraction):
         extra.setdefault(int(best[r]), []).append(pieces[r])
     return extra
+
+
+@numba.njit(cache=True, nogil=True)
+def _sort_by_region(labels, valid, n_regions, u_all, v_all, w_all):  # pragma: no cover - compiled
+    """Counting sort of the valid pixels by region: (pixel, region, u, v, w), each (N,)."""
+    start = np.zeros(n_regions + 1, np.int64)
+    for p in range(len(labels)):
+        if valid[p]:
+            start[labels[p] + 1] += 1
+    for r in range(n_regions):
+        start[r + 1] += start[r]
+    n = start[n_regions]
+    pixel, region = np.empty(n, np.int64), np.empty(n, labels.dtype)
+    u, v, w = np.empty(n), np.empty(n), np.empty(n)
+    for p in range(len(labels)):
+        if valid[p]:
+            r = labels[p]
+            i = start[r]
+            start[r] += 1
+            pixel[i], region[i], u[i], v[i], w[i] = p, r, u_all[p], v_all[p], w_all[p]
+    return pixel, region, u, v, w

@@ -17,6 +17,9 @@ and falls with the shared boundary relative to the smaller perimeter:
 
 Regions below ``min_region_px`` are finally merged into their cheapest neighbour.
 
+Triangles are filled scan-line by scan-line in a numba-compiled loop (one
+OpenCV call per triangle cost more in Python than the filling itself).
+
 Two merge orders are available (``SegmentationConfig.merge``): the paper's
 heap, one pair at a time, and ``rounds`` (vectorized, ours; Boruvka's
 scheme): each round every region picks its cheapest neighbour, all picked
@@ -31,6 +34,7 @@ import heapq
 from dataclasses import dataclass
 
 import cv2
+import numba
 import numpy as np
 
 from frame_parser.config import SegmentationConfig
@@ -176,12 +180,15 @@ def _signed_area(vertices_px: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 
 
 def rasterize(vertices_px: np.ndarray, triangles: np.ndarray, size: tuple[int, int]) -> np.ndarray:
-    """(H, W) int32 triangle index of every pixel (pixels on no triangle take a neighbour's)."""
+    """(H, W) int32 triangle index of every pixel.
+
+    A pixel belongs to every triangle whose closed area holds its centre (the
+    vertices sit on pixel centres, so the test is exact in integers), and of
+    those to the last; pixels on no triangle take a neighbour's.
+    """
     w, h = size
-    image = np.full((h, w), -1, np.int32)  # -1: on no triangle (yet)
-    corners = np.round(vertices_px[triangles]).astype(np.int32)
-    for k, polygon in enumerate(corners):
-        cv2.fillConvexPoly(image, polygon, k)
+    corners = np.round(vertices_px[triangles]).astype(np.int64) if len(triangles) else np.zeros((0, 3, 2), np.int64)
+    image = _fill_triangles(corners, h, w)
     for _ in range(8):
         missing = image < 0
         if not missing.any():
@@ -189,6 +196,46 @@ def rasterize(vertices_px: np.ndarray, triangles: np.ndarray, size: tuple[int, i
         grown = cv2.dilate(image.astype(np.float32), np.ones((3, 3), np.uint8)).astype(np.int32)
         image[missing] = grown[missing]
     return np.maximum(image, 0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _fill_triangles(corners, h, w):  # pragma: no cover - compiled
+    """Scan-line fill of (T, 3, 2) integer (u, v) triangles into an (h, w) int32 index image, -1 elsewhere."""
+    image = np.full((h, w), -1, np.int32)
+    for k in range(corners.shape[0]):
+        u0, v0 = corners[k, 0, 0], corners[k, 0, 1]
+        u1, v1 = corners[k, 1, 0], corners[k, 1, 1]
+        u2, v2 = corners[k, 2, 0], corners[k, 2, 1]
+        if (u1 - u0) * (v2 - v0) - (v1 - v0) * (u2 - u0) < 0:  # counter-clockwise in (u, v): inside is left
+            u1, v1, u2, v2 = u2, v2, u1, v1
+        top, bottom = max(min(v0, v1, v2), 0), min(max(v0, v1, v2), h - 1)
+        for v in range(top, bottom + 1):
+            low, high = 0, w - 1
+            for a_u, a_v, b_u, b_v in ((u0, v0, u1, v1), (u1, v1, u2, v2), (u2, v2, u0, v0)):
+                # (b - a) x (p - a) >= 0 for p = (u, v): rise * (u - a_u) <= run * (v - a_v)
+                rise, run = b_v - a_v, (b_u - a_u) * (v - a_v)
+                if rise > 0:
+                    high = min(high, a_u + run // rise)
+                elif rise < 0:
+                    low = max(low, a_u - (-run // rise))  # a_u + ceil(run / rise)
+                elif run < 0:
+                    high = -1
+            for u in range(low, high + 1):
+                image[v, u] = k
+    return image
+
+
+@numba.njit(cache=True, nogil=True)
+def _triangle_sums(triangle_of_pixel, colour, n_triangles):  # pragma: no cover - compiled
+    """Pixels (T,) and colour sums (T, 3) per triangle, in pixel order (as ``np.bincount`` adds)."""
+    count = np.zeros(n_triangles, np.int64)
+    total = np.zeros((n_triangles, 3))
+    for p in range(triangle_of_pixel.shape[0]):
+        t = triangle_of_pixel[p]
+        count[t] += 1
+        for k in range(3):
+            total[t, k] += colour[k, p]
+    return count, total
 
 
 def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
@@ -211,9 +258,8 @@ def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
     n_tri = len(triangles)
 
     colour = colour_planes(rgb, np.float64).reshape(3, -1)  # (3, H * W)
-    flat = triangle_of_pixel.ravel().astype(np.intp)  # bincount's index type, converted once for its four calls
-    pixel_count = np.bincount(flat, minlength=n_tri)
-    pixel_colour_sum = np.stack([np.bincount(flat, colour[k], minlength=n_tri) for k in range(3)], axis=1)
+    flat = triangle_of_pixel.ravel()
+    pixel_count, pixel_colour_sum = _triangle_sums(flat, colour, n_tri)
     area, colour_sum = pixel_count.astype(np.float64), pixel_colour_sum.copy()
     # Slivers that own no pixel take the colour under their centroid.
     empty = area == 0

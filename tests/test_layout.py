@@ -91,6 +91,34 @@ def test_layout_covers_the_image_and_timings_are_recorded(parsed_views):
         assert spans[0][0] == pytest.approx(edges[0]) and spans[-1][1] == pytest.approx(edges[-1])
 
 
+def test_the_rendered_layout_is_the_2p5d_model_pixel_by_pixel(parsed_views):
+    """Each labelled pixel's ray, at the rendered depth, lies on what its label says (render_layout)."""
+    _, parses = parsed_views
+    rng = np.random.default_rng(3)
+    for parse in parses:
+        manhattan, layout = parse.manhattan, parse.layout
+        labels, depth = parse.layout_labels, parse.layout_depth_m
+        rows, cols = rng.integers(0, 480, 4000), rng.integers(0, 640, 4000)
+        x_n, y_n = parse.frame.intrinsics.normalized_grid()
+        rays_m = np.stack([x_n[rows, cols], y_n[rows, cols], np.ones(len(rows))], axis=1) @ manhattan.camera_from_manhattan
+        points_m = rays_m * depth[rows, cols, None]
+        height = manhattan.camera_height_m + points_m[:, 2]
+        label = labels[rows, cols].astype(int)
+        floor, ceiling, wall = label == 1, label == 2, label >= 10
+        assert floor.any() and wall.any()
+        np.testing.assert_allclose(height[floor], 0.0, atol=1e-4)
+        np.testing.assert_allclose(height[ceiling], layout.ceiling_height_m, atol=1e-4)
+        theta = parse.intervals.angle(rays_m[:, :2])
+        starts = np.array([s[0] for s in layout.spans])
+        span = np.clip(np.searchsorted(starts, theta, side="right") - 1, 0, len(starts) - 1)
+        near_a_start = np.min(np.abs(theta[:, None] - starts[None, 1:]), axis=1, initial=np.inf) < 1e-3
+        for k in np.flatnonzero(wall):
+            piece = parse.walls.walls[label[k] - 10]
+            assert points_m[k, piece.axis] == pytest.approx(piece.position_m, abs=1e-4 * float(depth[rows[k], cols[k]]))
+            assert -1e-4 <= height[k] <= layout.ceiling_height_m + 1e-4
+            assert layout.spans[span[k]][2] == label[k] - 10 or near_a_start[k]  # the wall of the ray's span
+
+
 def test_a_frame_without_depth_is_a_result_not_a_crash():
     k = CameraIntrinsics(100.0, 100.0, 79.5, 59.5, 160, 120)
     frame = RGBDFrame(np.full((120, 160, 3), 90, np.uint8), np.zeros((120, 160), np.float32), k)

@@ -5,7 +5,7 @@ import pytest
 
 from frame_parser.config import PlanesConfig, SegmentationConfig, SensorConfig
 from frame_parser.frame import CameraIntrinsics
-from frame_parser.planes import extract_planes, fit_affine, plane_from_model, ransac_affine
+from frame_parser.planes import extract_planes, fit_affine, fit_affine_groups, plane_from_model, ransac_affine
 from frame_parser.segmentation import segment
 from tests.conftest import synthetic_source
 ANGLE_TOL_DEG = 2.0
@@ -38,6 +38,22 @@ def test_ransac_finds_the_plane_among_outliers_and_every_inlier_is_in_band():
     assert inliers[600:].mean() > 0.95 and inliers[:600].mean() < 0.1
     assert np.all(np.abs(model @ np.stack([u, v, np.ones_like(u)]) - w)[inliers] < 0.004)
     np.testing.assert_allclose(fit_affine(u[600:], v[600:], w[600:]), truth, atol=2e-3)
+
+
+def test_the_fits_of_all_groups_at_once_are_each_groups_least_squares():
+    rng = np.random.default_rng(5)
+    n, n_groups = 3000, 7
+    group = rng.integers(0, n_groups - 1, n)  # the last group stays empty
+    u, v = rng.uniform(-0.6, 0.6, (2, n))
+    truth = rng.normal(0, 0.3, (n_groups, 3))
+    w = np.einsum("nk,nk->n", truth[group], np.stack([u, v, np.ones(n)], axis=1)) + rng.normal(0, 1e-3, n)
+    keep = rng.random(n) < 0.7
+    models, ok = fit_affine_groups(group, u, v, w, n_groups, keep)
+    assert ok.tolist() == [True] * (n_groups - 1) + [False]
+    for g in range(n_groups - 1):
+        mine = (group == g) & keep
+        expected, *_ = np.linalg.lstsq(np.stack([u[mine], v[mine], np.ones(mine.sum())], axis=1), w[mine], rcond=None)
+        np.testing.assert_allclose(models[g], expected, rtol=1e-9, atol=1e-12)
 
 
 @pytest.fixture(scope="module")

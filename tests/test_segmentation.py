@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from frame_parser.config import SegmentationConfig
-from frame_parser.segmentation import colour_embedding, segment, triangulate, triangulation_vertices
+from frame_parser.segmentation import colour_embedding, rasterize, segment, triangulate, triangulation_vertices
 
 CONFIG = SegmentationConfig()
 EDGE_TOL_PX = 2
@@ -46,6 +46,24 @@ def test_triangulation_covers_the_image_without_overlap():
     a, b, c = (seg.vertices_px[seg.triangles[:, k]] for k in range(3))
     area = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
     assert area.sum() == pytest.approx((160 - 1) * (120 - 1), rel=1e-6)
+
+
+def test_each_pixel_belongs_to_the_last_triangle_that_holds_its_centre():
+    rng = np.random.default_rng(4)
+    w, h = 40, 30
+    inner = np.stack([rng.integers(1, w - 1, 60), rng.integers(1, h - 1, 60)], axis=1)
+    border = [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1), (17, 0), (0, 11), (w - 1, 20), (25, h - 1)]
+    vertices = np.unique(np.concatenate([inner, border]), axis=0).astype(np.float64)
+    triangles = triangulate(vertices, (w, h))
+    image = rasterize(vertices, triangles, (w, h))
+    v, u = np.mgrid[0:h, 0:w]
+    expected = np.full((h, w), -1)
+    for k, (a, b, c) in enumerate(vertices[triangles]):
+        sides = [(q[0] - p[0]) * (v - p[1]) - (q[1] - p[1]) * (u - p[0]) for p, q in ((a, b), (b, c), (c, a))]
+        inside = np.all([s >= 0 for s in sides], axis=0) | np.all([s <= 0 for s in sides], axis=0)
+        expected[inside] = k
+    assert expected.min() >= 0  # the triangulation covers every pixel centre
+    np.testing.assert_array_equal(image, expected)
 
 
 def test_vertices_include_border_corners_and_edgels():

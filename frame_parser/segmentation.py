@@ -234,7 +234,7 @@ def _triangle_sums(triangle_of_pixel, colour, n_triangles):  # pragma: no cover 
         t = triangle_of_pixel[p]
         count[t] += 1
         for k in range(3):
-            total[t, k] += colour[k, p]
+            total[t, k] += np.float64(colour[k, p])
     return count, total
 
 
@@ -257,7 +257,7 @@ def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
     triangle_of_pixel = rasterize(vertices, triangles, (w, h))
     n_tri = len(triangles)
 
-    colour = colour_planes(rgb, np.float64).reshape(3, -1)  # (3, H * W)
+    colour = colour_planes(rgb).reshape(3, -1)  # (3, H * W) float32, summed in float64
     flat = triangle_of_pixel.ravel()
     pixel_count, pixel_colour_sum = _triangle_sums(flat, colour, n_tri)
     area, colour_sum = pixel_count.astype(np.float64), pixel_colour_sum.copy()

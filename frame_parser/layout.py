@@ -156,17 +156,26 @@ def interval_costs(theta: np.ndarray, inside: np.ndarray, penalty: np.ndarray, i
     legal : (n_i, n_w) bool
         Wall j lies in front of the camera over the whole of interval i.
     """
-    n_w, n_i = len(inside), intervals.n_intervals
+    n_i = intervals.n_intervals
     interval = np.clip(np.searchsorted(intervals.edges_rad, theta, side="right") - 1, 0, n_i - 1)
-    n_in, against = np.empty((n_i, n_w)), np.empty((n_i, n_w))
-    for j in range(n_w):  # per wall, the pixels inside its quadrilaterals summed per interval
-        cells = interval[inside[j]]
-        n_in[:, j] = np.bincount(cells, minlength=n_i)
-        against[:, j] = np.bincount(cells, penalty[j][inside[j]], minlength=n_i)
+    n_in, against = _sum_per_interval(interval, inside, penalty, n_i)  # per wall, its quadrilaterals' pixels
     with np.errstate(invalid="ignore", divide="ignore"):
         mismatch = np.where(n_in > 0, against / n_in, 1.0)
     width = np.diff(intervals.edges_rad) / (intervals.fov_rad[1] - intervals.fov_rad[0])
     return np.where(legal, mismatch * width[:, None], np.inf)
+
+
+@numba.njit(cache=True, nogil=True)
+def _sum_per_interval(interval, inside, penalty, n_intervals):  # pragma: no cover - compiled
+    """(n_i, n_w) count and penalty sum of the pixels inside wall j's quadrilateral on interval i."""
+    n_walls = inside.shape[0]
+    n_in, against = np.zeros((n_intervals, n_walls)), np.zeros((n_intervals, n_walls))
+    for j in range(n_walls):
+        for p in range(len(interval)):
+            if inside[j, p]:
+                n_in[interval[p], j] += 1.0
+                against[interval[p], j] += penalty[j, p]
+    return n_in, against
 
 
 def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndarray, band: float,

@@ -23,6 +23,7 @@ import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from frame_parser.config import WallsConfig
@@ -120,15 +121,9 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     step = 2  # wall statistics from every 2nd pixel of a plane (its label mask keeps all of them)
 
     # Pixels of every wall-oriented plane at once: one sort of their labels, then slices.
-    flat_labels = planes.labels.ravel()
-    oriented = np.append(np.isin(frame.plane_axis, (AXIS_X, AXIS_Y)), False)  # indexed by label, -1 last
-    order = np.flatnonzero(oriented[flat_labels])
-    labels_in_order = flat_labels[order]
-    key = labels_in_order.astype(np.uint8) if len(planes.planes) <= 2**8 else \
-        labels_in_order.astype(np.int16) if len(planes.planes) < 2**15 else labels_in_order
-    sort = np.argsort(key, kind="stable")  # stable: each plane's pixels stay in raster order; a radix sort
-    order, labels_in_order = order[sort], labels_in_order[sort]
-    bounds = np.searchsorted(labels_in_order, np.arange(len(planes.planes) + 1))
+    oriented = np.isin(frame.plane_axis, (AXIS_X, AXIS_Y))
+    # Each plane's pixels in raster order, planes one after another: plane k's are order[bounds[k]:bounds[k + 1]].
+    order, bounds = _pixels_by_label(planes.labels.ravel(), oriented)
     pieces = []  # (axis, position, plane index, pixel indices, coordinates)
     for k in range(len(planes.planes)):
         axis = int(frame.plane_axis[k])
@@ -385,3 +380,23 @@ def spans_image_height(mask: np.ndarray, border_px: int = 3) -> bool:
     top = mask[:border_px].any(axis=0)
     bottom = mask[-border_px:].any(axis=0)
     return bool((top & bottom).any())
+
+
+@numba.njit(cache=True, nogil=True)
+def _pixels_by_label(labels, included):  # pragma: no cover - compiled
+    """Counting sort of the pixels whose label l >= 0 has ``included[l]``: (flat indices, (L + 1,) bounds)."""
+    bounds = np.zeros(len(included) + 1, np.int64)
+    for p in range(len(labels)):
+        label = labels[p]
+        if 0 <= label < len(included) and included[label]:
+            bounds[label + 1] += 1
+    for k in range(len(included)):
+        bounds[k + 1] += bounds[k]
+    fill = bounds[:-1].copy()
+    order = np.empty(bounds[-1], np.int64)
+    for p in range(len(labels)):
+        label = labels[p]
+        if 0 <= label < len(included) and included[label]:
+            order[fill[label]] = p
+            fill[label] += 1
+    return order, bounds

@@ -154,25 +154,30 @@ def fit_affine_groups(group: np.ndarray, u: np.ndarray, v: np.ndarray, w: np.nda
     return models, ok
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _add_sample(s, u, v, w):  # pragma: no cover - compiled
+    """Add one sample to the normal-equation sums ``s`` (9,): u u, u v, u, v v, v, u w, v w, w, count."""
+    s[0] += u * u
+    s[1] += u * v
+    s[2] += u
+    s[3] += v * v
+    s[4] += v
+    s[5] += u * w
+    s[6] += v * w
+    s[7] += w
+    s[8] += 1.0
+
+
 @numba.njit(cache=True, nogil=True)
 def _group_sums(group, u, v, w, keep, n_groups):  # pragma: no cover - compiled
-    """(n_groups, 9) sums of u u, u v, u, v v, v, u w, v w, w and the count over the kept samples of each group.
+    """(n_groups, 9) normal-equation sums (:func:`_add_sample`) over the kept samples of each group.
 
     Sample by sample in input order, as ``np.bincount`` adds.
     """
     sums = np.zeros((n_groups, 9))
     for i in range(len(group)):
         if keep[i]:
-            g, a, b, c = group[i], u[i], v[i], w[i]
-            sums[g, 0] += a * a
-            sums[g, 1] += a * b
-            sums[g, 2] += a
-            sums[g, 3] += b * b
-            sums[g, 4] += b
-            sums[g, 5] += a * c
-            sums[g, 6] += b * c
-            sums[g, 7] += c
-            sums[g, 8] += 1.0
+            _add_sample(sums[group[i]], u[i], v[i], w[i])
     return sums
 
 
@@ -269,15 +274,7 @@ def _score_and_refine(models, sample, u, v, w, band):  # pragma: no cover - comp
             inside = abs(a * u[i] + b * v[i] + c - w[i]) < band
             inliers[i] = inside
             if inside:
-                s[0] += u[i] * u[i]
-                s[1] += u[i] * v[i]
-                s[2] += u[i]
-                s[3] += v[i] * v[i]
-                s[4] += v[i]
-                s[5] += u[i] * w[i]
-                s[6] += v[i] * w[i]
-                s[7] += w[i]
-                s[8] += 1.0
+                _add_sample(s, u[i], v[i], w[i])
         if _ == 2:
             break
         if s[8] < 3:
@@ -421,16 +418,7 @@ def _fit_pixels(pixels, u_all, v_all, w_all):  # pragma: no cover - compiled
     """Least-squares (a, b, c) of the pixels (flat indices) and its RMS disparity residual; NaN if singular."""
     s = np.zeros(9)
     for p in pixels:
-        a, b, c = u_all[p], v_all[p], w_all[p]
-        s[0] += a * a
-        s[1] += a * b
-        s[2] += a
-        s[3] += b * b
-        s[4] += b
-        s[5] += a * c
-        s[6] += b * c
-        s[7] += c
-        s[8] += 1.0
+        _add_sample(s, u_all[p], v_all[p], w_all[p])
     model, ok = _solve_normal_equations(s)
     if not ok:
         return np.full(3, np.nan), np.nan

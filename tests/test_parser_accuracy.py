@@ -21,10 +21,12 @@ from mapper.sources.synthetic.writer import write_simulation
 SPECS = Path(__file__).resolve().parents[1] / "datasets" / "synthetic"
 # (spec, views): measured at this commit (mean pixel accuracy, fully correct of 8)
 FLOORS = {
-    # reached 0.910, 5 (this set's one tall cabinet at a corner became a wall once a seen break got
-    # cheaper, layout.observed_break_weight; 0.933, 6 at 9e82382, 0.903, 5 before 3325aa1)
-    "office_corridor.toml": (0.90, 5),
-    "two_rooms.toml": (0.96, 5),         # reached 0.966, 5 (0.970, 6 at 9e82382; 0.944, 5 before 3325aa1)
+    # reached 0.908, 4 at 7ca5578: the scan-line triangle fill lost one view of these 8 (0.910, 5 before;
+    # on the 400 views of benchmarks/parse_accuracy.py it gained: 201-205 58 -> 60 fully correct). Before:
+    # this set's one tall cabinet at a corner became a wall once a seen break got cheaper,
+    # layout.observed_break_weight; 0.933, 6 at 9e82382, 0.903, 5 before 3325aa1
+    "office_corridor.toml": (0.90, 4),
+    "two_rooms.toml": (0.96, 5),         # reached 0.962, 5 (0.966, 5 before 7ca5578; 0.970, 6 at 9e82382)
 }
 
 

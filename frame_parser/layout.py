@@ -116,27 +116,30 @@ def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, plane_labels: n
         wall_normals_m = np.array([wall.normal_m for wall in walls.walls])
         agrees = np.vstack([(plane_normals_m @ wall_normals_m.T > cos_limit),
                             np.ones((1, len(walls.walls)), bool)])  # (P + 1, n_w); row -1: no plane
-    # The first wall of least residual, one wall at a time (argmin's choice on ties).
-    best = np.zeros(np.shape(depth_m), np.int32)
-    best_residual = None
-    disagrees = {}  # pixel masks by column of ``agrees``: walls of one orientation share theirs
-    for j in range(len(t)):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            residual = np.divide(1.0, t[j])
-        residual -= observed
-        np.abs(residual, out=residual)
-        if agrees is not None:
-            column = agrees[:, j].tobytes()
-            if column not in disagrees:
-                disagrees[column] = ~agrees[:, j][plane_labels]
-            np.copyto(residual, np.inf, where=disagrees[column])
-        if best_residual is None:
-            best_residual = residual
-            continue
-        better = residual < best_residual
-        np.copyto(best, j, where=better)
-        np.copyto(best_residual, residual, where=better)
-    return np.where(best_residual < band, best, -1).astype(np.int32)
+    if agrees is None:
+        agrees = np.ones((1, len(walls.walls)), bool)
+    # The first wall of least residual (argmin's choice on ties); observed in depth_m's precision.
+    shape = np.shape(depth_m)
+    best = _best_wall(np.ascontiguousarray(t.reshape(len(t), -1)), np.ascontiguousarray(observed).ravel(),
+                      np.ascontiguousarray(plane_labels).ravel(), agrees, band)
+    return best.reshape(shape)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _best_wall(t, observed, plane_labels, agrees, band):  # pragma: no cover - compiled
+    """(N,) int32 best wall of each pixel, -1 if none within ``band``; see :func:`best_wall_per_pixel`."""
+    n_walls, n = t.shape
+    best = np.full(n, -1, np.int32)
+    for p in range(n):
+        row = plane_labels[p] if 0 <= plane_labels[p] < agrees.shape[0] - 1 else agrees.shape[0] - 1
+        chosen, least = 0, np.inf
+        for j in range(n_walls):
+            residual = abs(1.0 / t[j, p] - np.float64(observed[p])) if agrees[row, j] else np.inf
+            if j == 0 or residual < least:
+                chosen, least = j, residual
+        if least < band:
+            best[p] = chosen
+    return best
 
 
 def interval_costs(theta: np.ndarray, inside: np.ndarray, penalty: np.ndarray, intervals: Intervals,
@@ -193,20 +196,26 @@ def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndar
     elif config.cost != "occlusion":
         raise ValueError(f"layout.cost must be 'paper' or 'occlusion', got {config.cost!r}")
     else:
-        penalty = np.ones(t.shape)
-        for j in range(n_w):
-            with np.errstate(divide="ignore"):
-                limit = np.divide(1.0, t[j])  # the wall's predicted disparity
-            limit += band
-            np.copyto(penalty[j], config.front_weight, where=observed_disparity > limit)  # nearer: an occluder
-        no_depth = np.flatnonzero(~(observed_disparity > 0))
-        if measurable is None:
-            penalty[:, no_depth] = config.missing_weight
-        else:
-            penalty[:, no_depth] = np.where(measurable[:, no_depth], config.missing_in_range_weight,
-                                            config.missing_weight)
+        # Nearer than wall j's predicted disparity (plus the band): an occluder; no reading: missing.
+        penalty = _occlusion_penalties(np.ascontiguousarray(t), np.ascontiguousarray(observed_disparity),
+                                       np.zeros((0, 0), np.bool_) if measurable is None else measurable, band,
+                                       config.front_weight, config.missing_in_range_weight, config.missing_weight)
     on_wall = np.flatnonzero((best >= 0) & (best < n_w))
     penalty[best[on_wall], on_wall] = 0.0  # the pixel's own best wall
+    return penalty
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _occlusion_penalties(t, observed, measurable, band, front, missing_in_range, missing):  # pragma: no cover
+    """(n_w, N) the occlusion-aware penalties of :func:`pixel_penalties`, before a pixel's own wall is cleared."""
+    n_walls, n = t.shape
+    penalty = np.ones((n_walls, n))
+    for j in range(n_walls):
+        for p in range(n):
+            if not observed[p] > 0:
+                penalty[j, p] = missing_in_range if measurable.shape[0] and measurable[j, p] else missing
+            elif observed[p] > 1.0 / t[j, p] + band:
+                penalty[j, p] = front
     return penalty
 
 
@@ -219,13 +228,21 @@ def measurable_walls(rays_m: np.ndarray, t: np.ndarray, walls: WallSet, sensor: 
     the sensor looked through into the distance), not an accident of range.
     """
     near, far = sensor.min_range_m, sensor.max_range_m - sensor.dropout_ramp_m
-    x, y, z = rays_m[:, 0], rays_m[:, 1], rays_m[:, 2]
-    norms = np.sqrt(x * x + y * y + z * z)  # np.linalg.norm's sum, in its order
     cos_grazing = np.cos(np.radians(sensor.grazing_angle_deg))
-    facing_axis = [np.abs(rays_m[:, axis]) / norms > cos_grazing for axis in (0, 1)]
-    out = t >= near
-    out &= t <= far
-    out &= np.stack([facing_axis[wall.axis] for wall in walls.walls])
+    axes = np.array([wall.axis for wall in walls.walls], np.int64)
+    return _measurable(np.ascontiguousarray(t), *(np.ascontiguousarray(rays_m[:, k]) for k in range(3)), axes,
+                       near, far, cos_grazing)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _measurable(t, x, y, z, axes, near, far, cos_grazing):  # pragma: no cover - compiled
+    n_walls, n = t.shape
+    out = np.empty((n_walls, n), np.bool_)
+    for p in range(n):
+        norm = np.sqrt(x[p] * x[p] + y[p] * y[p] + z[p] * z[p])
+        facing_x, facing_y = abs(x[p]) / norm > cos_grazing, abs(y[p]) / norm > cos_grazing
+        for j in range(n_walls):
+            out[j, p] = near <= t[j, p] <= far and (facing_x if axes[j] == 0 else facing_y)
     return out
 
 
@@ -335,13 +352,7 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     sampled_rays = sampled_rays.reshape(-1, 3)
     theta = ray_angles(sampled_rays, intervals.forward_m, intervals.right_m)
     t = t_image.reshape(len(walls.walls), -1)  # (n_w, N)
-    inside = np.isfinite(t)
-    ray_z = sampled_rays[:, 2]  # contiguous (pixel_rays stores components apart)
-    for j in range(len(t)):  # wall by wall, so that no (n_w, N) heights are held
-        height = t[j] * ray_z
-        height += frame.camera_height_m
-        inside[j] &= height >= 0.0
-        inside[j] &= height <= ceiling
+    inside = _between_floor_and_ceiling(t, sampled_rays[:, 2], frame.camera_height_m, ceiling)
     sampled_depth = sampled_depth.ravel().astype(np.float64)
     observed = np.where(sampled_depth > 0, 1.0 / np.where(sampled_depth > 0, sampled_depth, 1.0), 0.0)
     penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config,
@@ -436,3 +447,15 @@ def _render_pixels(column_x, row_y, rotation, side, span_wall, span_position, sp
                 if t_ceiling > 0 and t_ceiling < t_wall:
                     labels[row, col] = LABEL_CEILING
                     depth[row, col] = t_ceiling
+
+
+@numba.njit(cache=True, nogil=True)
+def _between_floor_and_ceiling(t, ray_z, camera_height, ceiling):  # pragma: no cover - compiled
+    """(n_w, N) bool: ray n meets wall j (at depth ``t[j, n]``) between the floor and the ceiling."""
+    n_walls, n = t.shape
+    inside = np.empty((n_walls, n), np.bool_)
+    for j in range(n_walls):
+        for p in range(n):
+            height = t[j, p] * ray_z[p] + camera_height
+            inside[j, p] = np.isfinite(t[j, p]) and 0.0 <= height <= ceiling
+    return inside

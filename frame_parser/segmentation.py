@@ -430,10 +430,7 @@ def _merge_rounds(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length
 
     def cheapest(cost: np.ndarray, from_mask: np.ndarray) -> np.ndarray:
         """Edge index of each masked region's cheapest edge (ties: all of them), sorted and unique."""
-        lowest = np.full(len(size), np.inf)
-        np.minimum.at(lowest, a, cost)
-        np.minimum.at(lowest, b, cost)
-        return np.flatnonzero((from_mask[a] & (cost == lowest[a])) | (from_mask[b] & (cost == lowest[b])))
+        return _cheapest_edges(a, b, cost, from_mask, len(size))
 
     for _ in range(max_rounds):
         if len(a) == 0:
@@ -466,26 +463,55 @@ def _components(n: int, a: np.ndarray, b: np.ndarray) -> tuple[int, np.ndarray]:
         Component of each node, numbered in the order of their smallest node
         (the numbering of ``scipy.sparse.csgraph.connected_components``).
 
-    Every tree is rooted at its smallest node: each pass hooks the larger of two
-    roots joined by an edge under the smaller, then halves paths until every node
-    points at its root; each pass at least halves the number of components that
-    still touch an edge, so a few passes suffice.
+    Union-find (compiled): every tree is rooted at its smallest node, the
+    larger of two roots joined by an edge hooked under the smaller, paths
+    compressed on the way.
     """
+    return _components_kernel(n, np.asarray(a, np.int64), np.asarray(b, np.int64))
+
+
+@numba.njit(cache=True, nogil=True)
+def _components_kernel(n, a, b):  # pragma: no cover - compiled
     parent = np.arange(n)
-    while True:
-        root_a, root_b = parent[a], parent[b]
-        apart = root_a != root_b
-        if not apart.any():
-            break
-        np.minimum.at(parent, np.maximum(root_a[apart], root_b[apart]), np.minimum(root_a[apart], root_b[apart]))
-        while True:
-            grand = parent[parent]
-            if np.array_equal(grand, parent):
-                break
-            parent = grand
-    is_root = parent == np.arange(n)
-    number = np.cumsum(is_root) - 1
-    return int(is_root.sum()), number[parent]
+
+    def find(x):
+        root = x
+        while parent[root] != root:
+            root = parent[root]
+        while parent[x] != root:  # path compression
+            parent[x], x = root, parent[x]
+        return root
+
+    for k in range(len(a)):
+        root_a, root_b = find(a[k]), find(b[k])
+        if root_a != root_b:  # the smaller root stays the root: every tree is rooted at its smallest node
+            parent[max(root_a, root_b)] = min(root_a, root_b)
+    number = np.empty(n, np.int64)
+    count = 0
+    for x in range(n):  # roots numbered in increasing order; every other node after its (smaller) root
+        root = find(x)
+        if root == x:
+            number[x] = count
+            count += 1
+        else:
+            number[x] = number[root]
+    return count, number
+
+
+@numba.njit(cache=True, nogil=True)
+def _cheapest_edges(a, b, cost, from_mask, n):  # pragma: no cover - compiled
+    """Indices of the edges that are the cheapest of a masked end region (ties: all), in increasing order."""
+    lowest = np.full(n, np.inf)
+    for k in range(len(a)):
+        lowest[a[k]] = min(lowest[a[k]], cost[k])
+        lowest[b[k]] = min(lowest[b[k]], cost[k])
+    picked = np.empty(len(a), np.int64)
+    count = 0
+    for k in range(len(a)):
+        if (from_mask[a[k]] and cost[k] == lowest[a[k]]) or (from_mask[b[k]] and cost[k] == lowest[b[k]]):
+            picked[count] = k
+            count += 1
+    return picked[:count]
 
 
 def _aggregate_edges(a, b, length, edge_length, n):

@@ -226,15 +226,21 @@ def _fill_triangles(corners, h, w):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _triangle_sums(triangle_of_pixel, colour, n_triangles):  # pragma: no cover - compiled
-    """Pixels (T,) and colour sums (T, 3) per triangle, in pixel order (as ``np.bincount`` adds)."""
+def _triangle_sums(triangle_of_pixel, hsv, unit, hue_cos, hue_sin, n_triangles):  # pragma: no cover - compiled
+    """Pixels (T,) and colour sums (T, 3) per triangle, in pixel order (as ``np.bincount`` adds).
+
+    Each pixel's colour is :func:`colour_planes`' value: the same single-precision products of the
+    same tables, from its (H, S, V) bytes.
+    """
     count = np.zeros(n_triangles, np.int64)
     total = np.zeros((n_triangles, 3))
     for p in range(triangle_of_pixel.shape[0]):
         t = triangle_of_pixel[p]
+        hue, sat = hsv[p, 0], unit[hsv[p, 1]]
         count[t] += 1
-        for k in range(3):
-            total[t, k] += np.float64(colour[k, p])
+        total[t, 0] += np.float64(sat * hue_cos[hue])
+        total[t, 1] += np.float64(sat * hue_sin[hue])
+        total[t, 2] += np.float64(unit[hsv[p, 2]])
     return count, total
 
 
@@ -257,15 +263,16 @@ def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
     triangle_of_pixel = rasterize(vertices, triangles, (w, h))
     n_tri = len(triangles)
 
-    colour = colour_planes(rgb).reshape(3, -1)  # (3, H * W) float32, summed in float64
+    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV_FULL).reshape(-1, 3)  # the colour planes' values, made per pixel
     flat = triangle_of_pixel.ravel()
-    pixel_count, pixel_colour_sum = _triangle_sums(flat, colour, n_tri)
+    pixel_count, pixel_colour_sum = _triangle_sums(flat, hsv, _UNIT, _HUE_COS, _HUE_SIN, n_tri)
     area, colour_sum = pixel_count.astype(np.float64), pixel_colour_sum.copy()
     # Slivers that own no pixel take the colour under their centroid.
     empty = area == 0
     if empty.any():
         centroid = np.clip(np.round(vertices[triangles[empty]].mean(axis=1)).astype(int), 0, [w - 1, h - 1])
-        colour_sum[empty] = colour[:, centroid[:, 1] * w + centroid[:, 0]].T
+        hue, sat, val = hsv[centroid[:, 1] * w + centroid[:, 0]].T
+        colour_sum[empty] = np.stack([_UNIT[sat] * _HUE_COS[hue], _UNIT[sat] * _HUE_SIN[hue], _UNIT[val]], axis=1)
         area[empty] = 1.0
 
     # Triangle adjacency: sides shared by two triangles, with length and Canny support.

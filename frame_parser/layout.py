@@ -175,7 +175,7 @@ def _sum_per_interval(interval, inside, penalty, n_intervals):  # pragma: no cov
     n_in, against = np.zeros((n_intervals, n_walls)), np.zeros((n_intervals, n_walls))
     for j in range(n_walls):
         for p in range(len(interval)):
-            if inside[j, p]:
+            if inside[j, p] and 0 <= interval[p] < n_intervals:
                 n_in[interval[p], j] += 1.0
                 against[interval[p], j] += penalty[j, p]
     return n_in, against

@@ -265,7 +265,8 @@ def segment(rgb: np.ndarray, config: SegmentationConfig) -> Segmentation:
 
     hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV_FULL).reshape(-1, 3)  # the colour planes' values, made per pixel
     flat = triangle_of_pixel.ravel()
-    pixel_count, pixel_colour_sum = _triangle_sums(flat, hsv, _UNIT, _HUE_COS, _HUE_SIN, n_tri)
+    # With no triangle at all (collinear vertices) rasterize gives every pixel index 0: one stand-in triangle.
+    pixel_count, pixel_colour_sum = _triangle_sums(flat, hsv, _UNIT, _HUE_COS, _HUE_SIN, max(n_tri, 1))
     area, colour_sum = pixel_count.astype(np.float64), pixel_colour_sum.copy()
     # Slivers that own no pixel take the colour under their centroid.
     empty = area == 0

@@ -119,34 +119,52 @@ def triangulation_vertices(edges: np.ndarray, config: SegmentationConfig) -> np.
         Unique pixel (u, v) positions.
     """
     h, w = edges.shape
-    rows, cols = np.nonzero(edges)
     cell = max(int(config.edgel_spacing_px), 1)
-    _, first = np.unique((rows // cell) * (w // cell + 1) + cols // cell, return_index=True)
-    points = [np.stack([cols[first], rows[first]], axis=1).astype(np.float64)]
-    # Canny finds no edgels on the outermost pixels: carry edges that reach the border onto it,
-    # so that no border triangle bridges them.
-    near = max(cell, 3)
-    for mask, fix in ((rows < near, lambda r, c: (np.zeros_like(r), c)),
-                      (rows >= h - near, lambda r, c: (np.full_like(r, h - 1), c)),
-                      (cols < near, lambda r, c: (r, np.zeros_like(c))),
-                      (cols >= w - near, lambda r, c: (r, np.full_like(c, w - 1)))):
-        r, c = fix(rows[mask], cols[mask])
-        points.append(np.stack([c, r], axis=1).astype(np.float64))
+    # The first edgel (in raster order) of every cell x cell block; Canny finds no edgels on the
+    # outermost pixels, so edges that reach the border are carried onto it, so that no border triangle
+    # bridges them.
+    marked = _mark_thinned_edgels(edges, cell, max(cell, 3))
     step = max(int(config.border_spacing_px), 1)
     us = np.unique(np.append(np.arange(0, w, step), w - 1))
     vs = np.unique(np.append(np.arange(0, h, step), h - 1))
-    points += [np.stack([us, np.zeros_like(us)], 1), np.stack([us, np.full_like(us, h - 1)], 1),
-               np.stack([np.zeros_like(vs), vs], 1), np.stack([np.full_like(vs, w - 1), vs], 1)]
+    marked[0, us] = marked[h - 1, us] = True
+    marked[vs, 0] = marked[vs, w - 1] = True
     if config.grid_spacing_px > 0:
         g = config.grid_spacing_px
         gu, gv = np.meshgrid(np.arange(g // 2, w, g), np.arange(g // 2, h, g))
         grid = np.stack([gu.ravel(), gv.ravel()], axis=1)
         # Only where no edgel is near: a grid point next to an edge would cut across it.
         near = cv2.dilate(edges.astype(np.uint8), np.ones((2 * cell + 1, 2 * cell + 1), np.uint8))
-        points.append(grid[near[grid[:, 1], grid[:, 0]] == 0])
-    points = np.concatenate(points).astype(np.int64)
-    key = np.unique(points[:, 0] * h + points[:, 1])  # sorted by u, then v
-    return np.stack([key // h, key % h], axis=1).astype(np.float64)
+        grid = grid[near[grid[:, 1], grid[:, 0]] == 0]
+        marked[grid[:, 1], grid[:, 0]] = True
+    u, v = np.nonzero(marked.T)  # sorted by u, then v
+    return np.stack([u, v], axis=1).astype(np.float64)
+
+
+@numba.njit(cache=True, nogil=True)
+def _mark_thinned_edgels(edges, cell, near):  # pragma: no cover - compiled
+    """(H, W) bool: the first edgel of each cell, and every edgel within ``near`` of a side moved onto it."""
+    h, w = edges.shape
+    marked = np.zeros((h, w), np.bool_)
+    cells_per_row = w // cell + 1
+    taken = np.zeros((h // cell + 1) * cells_per_row, np.bool_)
+    for r in range(h):
+        for c in range(w):
+            if not edges[r, c]:
+                continue
+            key = (r // cell) * cells_per_row + c // cell
+            if not taken[key]:
+                taken[key] = True
+                marked[r, c] = True
+            if r < near:
+                marked[0, c] = True
+            if r >= h - near:
+                marked[h - 1, c] = True
+            if c < near:
+                marked[r, 0] = True
+            if c >= w - near:
+                marked[r, w - 1] = True
+    return marked
 
 
 def triangulate(vertices_px: np.ndarray, size: tuple[int, int]) -> np.ndarray:

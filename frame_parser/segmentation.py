@@ -413,16 +413,41 @@ def _merge(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length, confi
     return np.array([find(t) for t in range(n)], np.int64)
 
 
-def _edge_costs(size, csum, perim, a, b, length, edge_length, weight):
-    # Mean colours component by component (1-D gathers); |c_a - c_b| summed in np.linalg.norm's order.
-    mean = np.divide(csum.T, size, out=np.empty((3, len(size))))
-    d = np.zeros(len(a))
-    for component in mean:
-        diff = component[a] - component[b]
-        d += diff * diff
-    d = np.sqrt(d, out=d)
-    ratio = length / np.maximum(np.minimum(perim[a], perim[b]), 1e-9)
-    return (d + weight * edge_length / np.maximum(length, 1e-9)) / np.sqrt(np.maximum(ratio, 1e-6))
+@numba.njit(cache=True, nogil=True)
+def _edge_costs(size, csum, perim, a, b, length, edge_length, weight):  # pragma: no cover - compiled
+    """The normalized boundary cost of every region pair (a[k], b[k]); see the module's docstring."""
+    mean = np.empty((3, len(size)))
+    for r in range(len(size)):
+        for k in range(3):
+            mean[k, r] = csum[r, k] / size[r]
+    cost = np.empty(len(a))
+    for e in range(len(a)):
+        d = 0.0  # |c_a - c_b|, summed in np.linalg.norm's order
+        for k in range(3):
+            diff = mean[k, a[e]] - mean[k, b[e]]
+            d += diff * diff
+        d = np.sqrt(d)
+        ratio = length[e] / max(min(perim[a[e]], perim[b[e]]), 1e-9)
+        cost[e] = (d + weight * edge_length[e] / max(length[e], 1e-9)) / np.sqrt(max(ratio, 1e-6))
+    return cost
+
+
+@numba.njit(cache=True, nogil=True)
+def _merged_statistics(component, count, size, csum, perim, component_a, component_b, length):  # pragma: no cover
+    """Size, colour sum and perimeter of each merged region (inner boundaries no longer count), summed
+    in input order as ``np.bincount`` adds."""
+    new_size, new_csum = np.zeros(count), np.zeros((count, 3))
+    outer, inner = np.zeros(count), np.zeros(count)
+    for r in range(len(component)):
+        c = component[r]
+        new_size[c] += size[r]
+        for k in range(3):
+            new_csum[c, k] += csum[r, k]
+        outer[c] += perim[r]
+    for e in range(len(component_a)):
+        if component_a[e] == component_b[e]:
+            inner[component_a[e]] += length[e]
+    return new_size, new_csum, outer - 2.0 * inner
 
 
 def _merge_rounds(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length, config: SegmentationConfig,
@@ -445,9 +470,7 @@ def _merge_rounds(area, colour_sum, perimeter, tri_a, tri_b, length, edge_length
         count, component = _components(len(size), a[edges], b[edges])
         component_a, component_b = component[a], component[b]
         inner = component_a == component_b
-        size = np.bincount(component, size, count)
-        csum = np.stack([np.bincount(component, csum[:, k], count) for k in range(3)], axis=1)
-        perim = np.bincount(component, perim, count) - 2.0 * np.bincount(component_a[inner], L[inner], count)
+        size, csum, perim = _merged_statistics(component, count, size, csum, perim, component_a, component_b, L)
         label = component[label]
         keep = ~inner
         component_a, component_b = component_a[keep], component_b[keep]

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from frame_parser.config import ManhattanConfig
@@ -99,7 +100,7 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     # Statistics (points under the floor, floor and ceiling heights, the backdrop) use every 2nd pixel.
     points_image_c = intrinsics.backproject(depth_m, stride=2) if points_c is None else points_c[::2, ::2]
     sampled_depth, sampled_labels = depth_m[::2, ::2], planes.labels[::2, ::2]
-    points_c = points_image_c[sampled_depth > 0]
+    points_c = _points_where(points_image_c, sampled_depth, sampled_labels, -1)  # every point with depth
     if len(points_c) > 20000:
         points_c = points_c[:: len(points_c) // 20000 + 1]
     if n_planes == 0 or len(points_c) == 0:
@@ -133,7 +134,7 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     # With the refined up direction, the camera height is the median height of the floor's own
     # pixels: extrapolating the floor's fitted plane to the camera amplifies its tilt error.
     up = rotation[:, 2]
-    floor_points = points_image_c[(sampled_labels == floor) & (sampled_depth > 0)]
+    floor_points = _points_where(points_image_c, sampled_depth, sampled_labels, floor)
     camera_height = float(np.median(-(floor_points @ up)))
     along = normals @ rotation  # (P, 3): components along the Manhattan axes
     axis = np.argmax(np.abs(along), axis=1)
@@ -143,7 +144,7 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     for k in np.argsort(-sizes):
         if (plane_axis[k] == AXIS_Z and along[k, 2] < 0 and sizes[k] >= config.ceiling_min_fraction * h * w
                 and -planes.planes[k].offset_m > 0.3):
-            ceiling_points = points_image_c[(sampled_labels == k) & (sampled_depth > 0)]
+            ceiling_points = _points_where(points_image_c, sampled_depth, sampled_labels, int(k))
             ceiling, ceiling_height = int(k), float(camera_height + np.median(ceiling_points @ up))
             break
     points_m = points_c @ rotation
@@ -203,3 +204,22 @@ def _refine(rotation: np.ndarray, normals: np.ndarray, sizes: np.ndarray, cos_al
     if len(np.unique(axis)) < 2:
         return rotation
     return refined
+
+
+@numba.njit(cache=True, nogil=True)
+def _points_where(points_c, depth_m, labels, label):  # pragma: no cover - compiled
+    """(N, 3) the points (H, W, 3) with depth, of plane ``label`` (any if negative), in raster order."""
+    h, w = depth_m.shape
+    count = 0
+    for r in range(h):
+        for c in range(w):
+            if depth_m[r, c] > 0 and (label < 0 or labels[r, c] == label):
+                count += 1
+    out = np.empty((count, 3))
+    i = 0
+    for r in range(h):
+        for c in range(w):
+            if depth_m[r, c] > 0 and (label < 0 or labels[r, c] == label):
+                out[i, 0], out[i, 1], out[i, 2] = points_c[r, c, 0], points_c[r, c, 1], points_c[r, c, 2]
+                i += 1
+    return out

@@ -72,15 +72,14 @@ def horizontal_axes(camera_from_manhattan: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def pixel_rays(intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarray, stride: int = 1,
-               dtype=np.float64, rows: slice = slice(None)) -> np.ndarray:
+               dtype=np.float64) -> np.ndarray:
     """(H', W', 3) ray of every ``stride``-th pixel (z = 1 in the camera), Manhattan frame.
 
-    ``rows`` selects a band of those rows (the rays of the band, the same values as in the whole).
     The array is stored component by component: each ``[..., k]`` is one contiguous (H', W')
     image (the consumers work per component), and ``reshape(-1, 3)`` needs no copy.
     """
     x_n, y_n = intrinsics.normalized_grid()
-    u, v = x_n[0, ::stride].astype(dtype), y_n[::stride, 0][rows].astype(dtype)
+    u, v = x_n[0, ::stride].astype(dtype), y_n[::stride, 0].astype(dtype)
     rotation = camera_from_manhattan.astype(dtype)
     rays_m = np.empty((3, len(v), len(u)), dtype)
     for k in range(3):  # (x_n, y_n, 1) @ R, separable in the row and the column

@@ -194,8 +194,8 @@ def _runs_within_band(models: np.ndarray, counts: np.ndarray, u: np.ndarray, v: 
     u, v, w : (N,) float64
     band : float
 
-    Run by run with the run's coefficients as scalars (a few dozen runs), in
-    one scratch buffer: no (N,) copies of the coefficients are made.
+    Compiled, run by run with the run's coefficients as scalars; the residual is
+    summed in the order the numpy it replaced did.
     """
     return _runs_within_band_kernel(np.ascontiguousarray(models, np.float64), np.asarray(counts, np.int64),
                                     u, v, w, band)

@@ -142,10 +142,18 @@ class ManhattanConfig:
     """Fewest pixels of a candidate wall, as a fraction of the image."""
     align_deg: float = 8.0
     """A plane supports a rotation when its normal is within this of one of its axes, degrees."""
+    rotation_score: str = "support"
+    """'count' (the paper: how many planes align with the rotation's axes; their pixels break ties) or
+    'support' (ours: how many pixels those planes hold; the count breaks ties). A curtain's folds are
+    many small parallel planes: by count they outvote the wall they hang on."""
     refine_rotation: bool = True
     """Refine the chosen rotation on every aligned plane (least squares; not in the paper)."""
     ceiling_min_fraction: float = 0.01
     """Fewest pixels of a ceiling plane, as a fraction of the image."""
+
+    def __post_init__(self) -> None:
+        if self.rotation_score not in ("count", "support"):
+            raise ValueError(f"rotation_score must be 'count' or 'support', got {self.rotation_score!r}")
 
 
 @dataclass(frozen=True)

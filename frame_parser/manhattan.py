@@ -6,7 +6,12 @@ up direction and under which (almost) no other point lies; its normal is the
 up direction, against gravity. Every extended plane perpendicular to gravity
 is a candidate wall and defines a rotation ``camera_from_manhattan`` =
 [x y z] with z up, x along the wall's normal and y = z x x; the rotation that
-the most other planes align with wins. Finally four *backdrop* walls, an
+the most other planes align with wins (the paper's count,
+``rotation_score = "count"``), or, by default, the one whose aligned planes
+hold the most pixels (ours: a curtain's folds are many small parallel
+planes, and by count they outvote the wall they hang in front of: on the
+ICL living room one keyframe's walls turned 32 degrees, and the mapped
+trajectory's ATE rose from 1.5 to 3.9 cm). Finally four *backdrop* walls, an
 axis-aligned box around every measured point, give every pixel a default
 explanation.
 
@@ -125,7 +130,8 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     for k in candidates:
         rotation = rotation_from(up, normals[k])
         aligned = np.max(np.abs(normals @ rotation), axis=1) > cos_align
-        score = (int(aligned.sum()), float(sizes[aligned].sum()))  # the paper's count; support breaks ties
+        count, support = int(aligned.sum()), float(sizes[aligned].sum())
+        score = (count, support) if config.rotation_score == "count" else (support, count)
         if score > best_score:
             best, best_score = rotation, score
     rotation = best

@@ -1,0 +1,56 @@
+"""Sec. II-C: the floor and the Manhattan rotation, on planes laid out by hand."""
+
+import dataclasses
+
+import numpy as np
+
+from frame_parser.config import ManhattanConfig
+from frame_parser.frame import CameraIntrinsics
+from frame_parser.manhattan import find_manhattan_frame
+from frame_parser.planes import Plane, PlaneSet
+
+
+def _plane(normal_c, offset_m, inliers):
+    normal_c = np.asarray(normal_c, np.float64) / np.linalg.norm(normal_c)
+    return Plane(normal_c, float(offset_m), np.zeros(3), int(inliers), 0.0)
+
+
+def curtained_wall_view():
+    """A camera 1.4 m above the floor facing a wall 3 m away; on the left, a curtain's folds.
+
+    The folds are six narrow planes, all turned 25 degrees about the vertical
+    from the wall: by count they outnumber the wall and the floor that agree
+    with the wall's rotation; by pixels the wall is most of the image.
+    """
+    width, height = 160, 120
+    intrinsics = CameraIntrinsics(100.0, 100.0, 79.5, 59.5, width, height)
+    u = (np.arange(width) - intrinsics.cx) / intrinsics.fx
+    v = (np.arange(height) - intrinsics.cy) / intrinsics.fy
+    rays = np.stack([np.broadcast_to(u[None, :], (height, width)), np.broadcast_to(v[:, None], (height, width)),
+                     np.ones((height, width))], axis=-1)
+    turn = np.radians(25.0)
+    planes = [((0.0, -1.0, 0.0), -1.4), ((0.0, 0.0, -1.0), -3.0)]  # floor (y down in the camera), the wall
+    planes += [((np.sin(turn), 0.0, -np.cos(turn)), -(2.0 + 0.05 * k)) for k in range(6)]  # the folds
+    labels = np.where(np.arange(height)[:, None] >= 80, 0, 1) * np.ones((1, width), np.int32)
+    for k in range(6):
+        labels[:80, 5 + 8 * k:11 + 8 * k] = 2 + k
+    depth_m = np.zeros((height, width), np.float32)
+    for k, (normal, offset) in enumerate(planes):
+        on = labels == k
+        depth_m[on] = offset / (rays[on] @ np.asarray(normal))
+    sizes = [int((labels == k).sum()) for k in range(len(planes))]
+    plane_set = PlaneSet(tuple(_plane(n, d, s) for (n, d), s in zip(planes, sizes)), labels.astype(np.int32),
+                         labels.astype(np.int32), np.arange(len(planes), dtype=np.int32), 0.01)
+    return depth_m, intrinsics, plane_set
+
+
+def test_the_rotation_with_the_most_pixels_wins_over_the_one_with_the_most_planes():
+    depth_m, intrinsics, planes = curtained_wall_view()
+    config = ManhattanConfig(wall_min_fraction=0.001)
+    frame = find_manhattan_frame(depth_m, intrinsics, planes, config)
+    assert frame.found and frame.floor_plane == 0
+    wall_axis = frame.camera_from_manhattan[:, 0]
+    assert abs(wall_axis @ np.array([0.0, 0.0, -1.0])) > 0.999  # the wall's normal is a Manhattan axis
+    # The paper's count: seven planes (the six folds and the floor) against two (the wall and the floor).
+    by_count = find_manhattan_frame(depth_m, intrinsics, planes, dataclasses.replace(config, rotation_score="count"))
+    assert abs(by_count.camera_from_manhattan[:, 0] @ np.array([0.0, 0.0, -1.0])) < 0.95  # the folds' rotation

@@ -269,11 +269,21 @@ class PlanConfig:
     """Shorter wall pieces are dropped, m."""
     corner_snap_m: float = 0.5
     """A wall end this close to the line of a perpendicular wall is extended or trimmed to the corner, m."""
-    overhang_m: float = 1.0
+    overhang_m: float = 1.5
     """A wall end running on behind a perpendicular wall (an outside corner) by up to this is cut back, m
     (0: off); only what the layout inferred there, never what was measured on the wall's own pixels (which
     kept partitions from being cut at a desk's face and rooms from merging). As far as the layout may infer
-    past a measurement (max_inferred_m)."""
+    past a measurement (max_inferred_m) and the measurement's end may miss the corner (corner_snap_m): at
+    1.0, a corridor's walls ran on 1.05 m past its end wall, out of the building."""
+    min_group_m: float = 1.0
+    """Wall pieces joined end to wall (within touch_m) into a group shorter than this in all stand free of
+    the building's walls: a cabinet's faces, dropped, m (0: off)."""
+    max_stub_m: float = 0.7
+    """A piece shorter than this with one end on the inside of a perpendicular wall (a T, not a corner)
+    and the other end free is a piece of furniture's side against that wall, dropped, m (0: off). A door's
+    reveal ends at its wall's end, not inside it, and stays."""
+    touch_m: float = 0.25
+    """A piece's end this close to another piece touches it (half of corner_snap_m), m."""
     door_width_m: tuple[float, float] = (0.6, 1.4)
     """A gap of this width inside a wall (or between its piece and a corner) is a door, m."""
     grid_m: float = 0.05

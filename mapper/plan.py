@@ -216,6 +216,7 @@ def build_plan(evidence: list[WallEvidence], floor_fans_w: list[np.ndarray], cam
             lines.append((e, e.offset * e.sign, pieces))
     _trim_overhangs(lines, config.overhang_m, config.corner_snap_m)
     _snap_corners(lines, config.corner_snap_m)
+    lines = _drop_free_standing(lines, config.min_group_m, config.max_stub_m, config.touch_m)
 
     plan_walls, doors = [], []
     for e, coordinate, pieces in lines:
@@ -336,6 +337,65 @@ def _trim_overhangs(lines: list, overhang_m: float, reach_m: float, thickness_m:
                     else:
                         reach = [max(lo, original[0]) for lo, hi in measured if lo < cut and hi > original[0]]
                         piece[0] = min([cut] + reach)
+
+
+def _drop_free_standing(lines: list, min_group_m: float, max_stub_m: float, touch_m: float,
+                        corner_m: float = 0.3) -> list:
+    """The lines without the pieces that stand free of the building's walls (furniture faces).
+
+    Pieces touch when an end of one lies within ``touch_m`` of the other.
+    A group of touching pieces shorter than ``min_group_m`` in all touches
+    no wall of the building: a cabinet's front and sides. A piece shorter
+    than ``max_stub_m`` whose one end touches only the inside of a
+    perpendicular piece (more than ``corner_m`` from its ends: a T, not a
+    corner) and whose other end touches nothing is a cabinet's side against
+    a wall; a door's reveal touches its wall at the wall's end, and stays.
+    """
+    pieces = [(i, j, np.array([[coordinate, lo], [coordinate, hi]]) if e.axis == 0 else
+               np.array([[lo, coordinate], [hi, coordinate]]))
+              for i, (e, coordinate, line_pieces) in enumerate(lines) for j, (lo, hi) in enumerate(line_pieces)]
+    n = len(pieces)
+    if n == 0 or (min_group_m <= 0 and max_stub_m <= 0):
+        return lines
+    ends = np.array([p[2] for p in pieces])  # (n, 2 ends, 2)
+    starts, directions = ends[:, 0], ends[:, 1] - ends[:, 0]
+    lengths = np.linalg.norm(directions, axis=1)
+    # distance[a, k, b]: from end k of piece a to piece b
+    relative = ends[:, :, None, :] - starts[None, None, :, :]
+    t = np.clip(np.einsum("akbd,bd->akb", relative, directions) / np.maximum(lengths**2, 1e-12), 0.0, 1.0)
+    nearest = starts[None, None] + t[..., None] * directions[None, None]
+    distance = np.linalg.norm(ends[:, :, None, :] - nearest, axis=-1)
+    distance[np.arange(n), :, np.arange(n)] = np.inf
+    touches = distance <= touch_m  # (n, 2, n)
+
+    parent = list(range(n))
+
+    def root(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for a, b in zip(*np.nonzero(touches.any(axis=1))):
+        parent[root(int(a))] = root(int(b))
+    group_length: dict[int, float] = {}
+    for a in range(n):
+        group_length[root(a)] = group_length.get(root(a), 0.0) + float(lengths[a])
+    dropped = {a for a in range(n) if group_length[root(a)] < min_group_m}
+    axis = np.array([lines[i][0].axis for i, _, _ in pieces])
+    for a in np.flatnonzero(lengths < max_stub_m):
+        for k in (0, 1):
+            held, free = np.flatnonzero(touches[a, k]), not touches[a, 1 - k].any()
+            from_ends = [np.linalg.norm(ends[b] - ends[a, k], axis=1).min() for b in held]
+            if free and len(held) and all(axis[b] != axis[a] and gap > corner_m for b, gap in zip(held, from_ends)):
+                dropped.add(int(a))
+    kept = []
+    for i, (e, coordinate, line_pieces) in enumerate(lines):
+        remaining = [piece for a, (li, j, _) in enumerate(pieces) if li == i and a not in dropped
+                     for piece in [line_pieces[j]]]
+        if remaining:
+            kept.append((e, coordinate, remaining))
+    return kept
 
 
 def _snap_corners(lines: list, snap_m: float) -> None:

@@ -395,6 +395,30 @@ def test_a_room_whose_ceiling_few_keyframes_saw_takes_the_buildings():
     assert trusting.rooms[0].ceiling_height == 2.12
 
 
+def test_furniture_standing_free_of_the_walls_is_dropped_but_a_reveal_stays():
+    def evidence(j, axis, sign, coordinate, stretches):  # all of it measured (no corner snap shortens it)
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5,
+                            measured=np.array(stretches, float))
+
+    room = [evidence(0, 0, 1.0, 0.0, [[0.0, 4.0]]), evidence(1, 0, -1.0, 6.0, [[0.0, 4.0]]),
+            evidence(2, 1, 1.0, 0.0, [[0.0, 2.0], [2.9, 6.0]]),  # a door from x = 2 to 2.9
+            evidence(3, 1, -1.0, 4.0, [[0.0, 6.0]])]
+    reveal = evidence(4, 0, 1.0, 2.9, [[-0.25, 0.0]])  # the door's jamb, at the end of the wall's piece
+    cabinet = [evidence(5, 1, -1.0, 2.0, [[2.0, 2.6]]), evidence(6, 0, 1.0, 2.6, [[2.0, 2.3]])]  # an L, 0.9 m
+    side = evidence(7, 0, -1.0, 4.5, [[0.0, 0.5]])  # 0.5 m off the inside of the south wall, its end free
+    fan = np.array([[0.0, 0.0], [6.0, 0.0], [6.0, 4.0], [0.0, 4.0]])
+    cameras = [(np.array([3.0, 3.0]), 2.6)]
+
+    def lines(config):
+        plan = build_plan(room + [reveal] + cabinet + [side], [fan], cameras, AssociationConfig(), config)
+        return {(w.normal, round(w.offset, 6)) for w in plan.walls}
+
+    kept = lines(PlanConfig())
+    assert ((1.0, 0.0), 2.9) in kept and len(kept) == 5  # the room and the reveal
+    assert ((0.0, -1.0), -2.0) in lines(PlanConfig(min_group_m=0.0))  # the cabinet, kept without the rule
+    assert ((-1.0, 0.0), -4.5) in lines(PlanConfig(max_stub_m=0.0))  # the side, kept without the rule
+
+
 def test_a_corner_snap_does_not_cut_measured_wall_at_a_t_junction():
     from mapper.plan import _snap_corners
 

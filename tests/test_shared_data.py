@@ -1,5 +1,7 @@
 """Real benchmark data nobody here wrote (../shared/data); skipped where it is absent."""
 
+import json
+
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -7,6 +9,7 @@ from scipy.spatial import cKDTree
 from mapper.sources import open_source
 from mapper.sources.base import MIRROR_Y
 from tests.conftest import shared_dataset
+from tests.test_cli import floorplan
 
 OVERLAP_MEDIAN_M = 0.04  # two nearby frames back-projected with the ground truth overlay this well
 
@@ -48,3 +51,15 @@ def test_icl_office_reads_depth_first_associations_and_mirrors_negative_fy():
                          world_cloud(source, 60, MIRROR_Y @ source.ground_truth_pose(60) @ MIRROR_Y))
     assert ours < OVERLAP_MEDIAN_M
     assert literal > 2 * ours  # read literally (fy = +480, poses unmirrored) the frames do not overlay
+
+
+def test_icl_livingroom_maps_within_the_trajectory_target_with_its_back_wall(tmp_path):
+    """The issue's 3 cm against trajectory.log (1.55 cm at d7c1a4e; 3.89 cm when one keyframe's walls turned)."""
+    data, out = shared_dataset("icl_livingroom1_micro"), tmp_path / "map"
+    assert floorplan("map", data, "--out", out).returncode == 0
+    scored = floorplan("eval", out, data, "--json", tmp_path / "e.json")
+    assert scored.returncode == 0, scored.stderr
+    assert json.loads((tmp_path / "e.json").read_text())["graph"]["ate_rmse_m"] < 0.03
+    plan = json.loads((out / "floorplan.json").read_text())
+    lengths = [sum(np.hypot(x1 - x0, y1 - y0) for x0, y0, x1, y1 in wall["segments"]) for wall in plan["walls"]]
+    assert max(lengths) > 3.5  # the back wall, 4.0 m

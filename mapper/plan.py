@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
 from mapper.config import AssociationConfig, PlanConfig
 
@@ -368,20 +370,9 @@ def _drop_free_standing(lines: list, min_group_m: float, max_stub_m: float, touc
     distance[np.arange(n), :, np.arange(n)] = np.inf
     touches = distance <= touch_m  # (n, 2, n)
 
-    parent = list(range(n))
-
-    def root(a: int) -> int:
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
-    for a, b in zip(*np.nonzero(touches.any(axis=1))):
-        parent[root(int(a))] = root(int(b))
-    group_length: dict[int, float] = {}
-    for a in range(n):
-        group_length[root(a)] = group_length.get(root(a), 0.0) + float(lengths[a])
-    dropped = {a for a in range(n) if group_length[root(a)] < min_group_m}
+    # Groups of touching pieces, and each group's length.
+    _, group = connected_components(csr_matrix(touches.any(axis=1)), directed=False)
+    dropped = set(np.flatnonzero(np.bincount(group, lengths)[group] < min_group_m).tolist())
     axis = np.array([lines[i][0].axis for i, _, _ in pieces])
     for a in np.flatnonzero(lengths < max_stub_m):
         for k in (0, 1):
@@ -389,10 +380,10 @@ def _drop_free_standing(lines: list, min_group_m: float, max_stub_m: float, touc
             from_ends = [np.linalg.norm(ends[b] - ends[a, k], axis=1).min() for b in held]
             if free and len(held) and all(axis[b] != axis[a] and gap > corner_m for b, gap in zip(held, from_ends)):
                 dropped.add(int(a))
+    kept_pieces = {(i, j) for a, (i, j, _) in enumerate(pieces) if a not in dropped}
     kept = []
     for i, (e, coordinate, line_pieces) in enumerate(lines):
-        remaining = [piece for a, (li, j, _) in enumerate(pieces) if li == i and a not in dropped
-                     for piece in [line_pieces[j]]]
+        remaining = [piece for j, piece in enumerate(line_pieces) if (i, j) in kept_pieces]
         if remaining:
             kept.append((e, coordinate, remaining))
     return kept

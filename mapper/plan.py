@@ -341,6 +341,18 @@ def _trim_overhangs(lines: list, overhang_m: float, reach_m: float, thickness_m:
                         piece[0] = min([cut] + reach)
 
 
+def distance_to_segments(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """(N, S) Euclidean distances of points (N, 2) to segments (S, 4: x0, y0, x1, y1)."""
+    if len(segments) == 0:
+        return np.full((len(points), 0), np.inf)
+    a, b = segments[:, :2], segments[:, 2:]
+    ab = b - a
+    length2 = np.maximum((ab**2).sum(axis=1), 1e-12)
+    t = np.clip(((points[:, None, :] - a[None]) * ab[None]).sum(axis=2) / length2, 0.0, 1.0)
+    nearest = a[None] + t[..., None] * ab[None]
+    return np.linalg.norm(points[:, None, :] - nearest, axis=2)
+
+
 def _drop_free_standing(lines: list, min_group_m: float, max_stub_m: float, touch_m: float,
                         corner_m: float = 0.3) -> list:
     """The lines without the pieces that stand free of the building's walls (furniture faces).
@@ -360,13 +372,9 @@ def _drop_free_standing(lines: list, min_group_m: float, max_stub_m: float, touc
     if n == 0 or (min_group_m <= 0 and max_stub_m <= 0):
         return lines
     ends = np.array([p[2] for p in pieces])  # (n, 2 ends, 2)
-    starts, directions = ends[:, 0], ends[:, 1] - ends[:, 0]
-    lengths = np.linalg.norm(directions, axis=1)
+    lengths = np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1)
     # distance[a, k, b]: from end k of piece a to piece b
-    relative = ends[:, :, None, :] - starts[None, None, :, :]
-    t = np.clip(np.einsum("akbd,bd->akb", relative, directions) / np.maximum(lengths**2, 1e-12), 0.0, 1.0)
-    nearest = starts[None, None] + t[..., None] * directions[None, None]
-    distance = np.linalg.norm(ends[:, :, None, :] - nearest, axis=-1)
+    distance = distance_to_segments(ends.reshape(-1, 2), ends.reshape(n, 4)).reshape(n, 2, n)
     distance[np.arange(n), :, np.arange(n)] = np.inf
     touches = distance <= touch_m  # (n, 2, n)
 

@@ -25,6 +25,8 @@ import cv2
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from mapper.plan import distance_to_segments
+
 STEP_M = 0.02
 TOLERANCE_M = 0.05
 NORMAL_COS = float(np.cos(np.radians(30.0)))
@@ -53,18 +55,6 @@ def _samples(segment, step: float = STEP_M) -> np.ndarray:
     a, b = np.array(segment[:2], np.float64), np.array(segment[2:], np.float64)
     n = max(int(np.ceil(np.linalg.norm(b - a) / step)), 1)
     return a + (b - a) * (np.arange(n + 1) / n)[:, None]
-
-
-def _distance_to_segments(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    """(N, S) Euclidean distances of points (N, 2) to segments (S, 4)."""
-    if len(segments) == 0:
-        return np.full((len(points), 0), np.inf)
-    a, b = segments[:, :2], segments[:, 2:]
-    ab = b - a
-    length2 = np.maximum((ab**2).sum(axis=1), 1e-12)
-    t = np.clip(((points[:, None, :] - a[None]) * ab[None]).sum(axis=2) / length2, 0.0, 1.0)
-    nearest = a[None] + t[..., None] * ab[None]
-    return np.linalg.norm(points[:, None, :] - nearest, axis=2)
 
 
 def _face_pieces(face: dict) -> list[list[float]]:
@@ -102,7 +92,7 @@ def wall_scores(plan: dict, building: dict, seen: dict) -> dict:
             pred_normals.append(wall["normal"])
             points = _samples(segment)
             agree = gt_normals @ np.asarray(wall["normal"]) > NORMAL_COS
-            distance = _distance_to_segments(points, gt_segments[agree])
+            distance = distance_to_segments(points, gt_segments[agree])
             right += int((distance.min(axis=1) <= TOLERANCE_M).sum()) if distance.shape[1] else 0
             total += len(points)
     pred_segments, pred_normals = np.array(pred_segments).reshape(-1, 4), np.array(pred_normals).reshape(-1, 2)
@@ -119,7 +109,7 @@ def wall_scores(plan: dict, building: dict, seen: dict) -> dict:
         for s0, s1 in stretches:
             segment = [s0, y0, s1, y0] if along_x else [x0, s0, x0, s1]
             points = _samples(segment)
-            distance = _distance_to_segments(points, pred_segments[agree])
+            distance = distance_to_segments(points, pred_segments[agree])
             covered += int((distance.min(axis=1) <= TOLERANCE_M).sum()) if distance.shape[1] else 0
             length += len(points)
     precision = right / total if total else 0.0

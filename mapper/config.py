@@ -258,7 +258,8 @@ class PlanConfig:
     max_inferred_m: float = 1.0
     """... and up to this far past the wall's measured segments (a wall continued behind furniture), m."""
     max_seen_through: float = 0.7
-    """A wall piece whose floor just behind was seen through it by this share of its length is furniture."""
+    """A wall piece whose floor just behind was seen through it by this share of its length, where a wall of the
+    plan stands behind it, is furniture (a glazed wall, with no wall behind, stays)."""
     min_through_keyframes: int = 2
     """A wall is cut open where at least this many keyframes saw through it low down (a doorway)."""
     behind_m: float = 0.3
@@ -292,6 +293,9 @@ class PlanConfig:
     """Smaller free-space pieces are not rooms, m^2."""
     min_walled_fraction: float = 0.6
     """A room's outline runs along walls for at least this share (floor seen through a door is not a room)."""
+    min_side_walled: float = 0.3
+    """... and along three sides of its bounding box at least (each 0.5 m long or more) for at least this share
+    of each (the floor seen in a corner between two walls is not a room)."""
     seal_m: float = 0.2
     """Rooms are cut by walls drawn this much longer at each end (a corner missed by a little still closes), m."""
     min_ceiling_readings: int = 3

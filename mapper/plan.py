@@ -14,8 +14,8 @@ n the unit 2D normal pointing into the space it was seen from.
 5. Rooms: the floor every keyframe saw (fans from the camera to its layout's
    walls, each ray cut where it crosses a wall of the plan: no floor is seen
    through a wall) rasterized, walls and door gaps drawn across it as barriers; each
-   connected piece of free floor large enough, and outlined mostly by walls,
-   is a room, its outline a polygon, its ceiling the median ceiling height seen from inside it (the
+   connected piece of free floor large enough, outlined mostly by walls and
+   walled on three sides of its bounding box at least (not a corner's floor), is a room, its outline a polygon, its ceiling the median ceiling height seen from inside it (the
    building's median where fewer than ``min_ceiling_readings`` keyframes in it saw the ceiling).
 """
 
@@ -212,8 +212,9 @@ def build_plan(evidence: list[WallEvidence], floor_fans_w: list[np.ndarray], cam
         # two at least, so that one keyframe placed badly does not carve a doorway into a wall.
         holes = union_intervals(np.array(covered(e.through, config.min_through_keyframes)), THROUGH_MERGE_M, 0.0)
         pieces = [piece for piece in subtract_intervals(pieces, holes) if piece[1] - piece[0] >= config.min_segment_m]
+        behind = _walls_behind(e, walls, config)
         pieces = [piece for piece in pieces
-                  if _seen_through(e, e.offset * e.sign, piece, fans, cameras, config) <= config.max_seen_through]
+                  if _seen_through(e, e.offset * e.sign, piece, fans, cameras, behind, config) <= config.max_seen_through]
         if pieces:
             lines.append((e, e.offset * e.sign, pieces))
     _trim_overhangs(lines, config.overhang_m, config.corner_snap_m)
@@ -266,8 +267,16 @@ def inside_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     return crosses.sum(axis=1) % 2 == 1
 
 
+def _walls_behind(e: "WallEvidence", walls: list["WallEvidence"], config: PlanConfig) -> list[list[float]]:
+    """The stretches along ``e`` where a parallel wall facing the same way stands at least ``behind_m`` behind it."""
+    coordinate = e.offset * e.sign
+    return [piece for w in walls if w.axis == e.axis and w.sign == e.sign
+            and e.sign * (coordinate - w.offset * w.sign) >= config.behind_m
+            for piece in union_intervals(w.stretches, config.close_gap_m, 0.0)]
+
+
 def _seen_through(e: "WallEvidence", coordinate: float, piece: list[float], fans: list[np.ndarray],
-                  cameras: list[np.ndarray], config: PlanConfig) -> float:
+                  cameras: list[np.ndarray], behind: list[list[float]], config: PlanConfig) -> float:
     """Share of the floor just behind a wall piece that keyframes in front of it saw through it.
 
     A wall hides what is behind it; a cabinet, a desk or a person standing in
@@ -277,6 +286,10 @@ def _seen_through(e: "WallEvidence", coordinate: float, piece: list[float], fans
     ray that crosses the piece, for ``min_through_keyframes`` keyframes (one
     keyframe placed badly sees through anything). Keyframes behind the wall
     (the room on its other side) do not count, so partitions keep both faces.
+    Only points with a wall of the plan standing behind them (``behind``:
+    stretches along the piece) count: furniture stands in front of the
+    room's walls, while a glazed wall has no wall behind it, only the
+    balcony or the street the layout saw through the glass, and stays.
     """
     a, s = e.axis, e.sign
     lo, hi = piece
@@ -297,7 +310,10 @@ def _seen_through(e: "WallEvidence", coordinate: float, piece: list[float], fans
         through = (crossing >= lo) & (crossing <= hi) & (seen < needed)
         if through.any():
             seen[through] += inside_polygon(points[through], fan)
-    return float((seen >= needed).mean())
+    backed = np.zeros(len(along), bool)
+    for lo_behind, hi_behind in behind:
+        backed |= (along >= lo_behind) & (along <= hi_behind)
+    return float(((seen >= needed) & backed).mean())
 
 
 def _trim_overhangs(lines: list, overhang_m: float, reach_m: float, thickness_m: float = 0.3) -> None:
@@ -500,6 +516,21 @@ def doorways(walls: list[PlanWall], max_width_m: float, across_m: float = 0.35) 
     return gaps
 
 
+def _walled_sides(outline_px: np.ndarray, near_wall: np.ndarray, share: float, min_side_px: int,
+                  margin_px: int = 2) -> int:
+    """How many sides of a room's bounding box walls run along, for ``share`` of the side's outline cells.
+
+    A side shorter than ``min_side_px`` (a corner's tip) is not walled.
+    """
+    walled = 0
+    for axis in (0, 1):
+        for side in (outline_px[:, axis].min(), outline_px[:, axis].max()):
+            on_side = np.abs(outline_px[:, axis] - side) <= margin_px
+            extent = np.ptp(outline_px[on_side, 1 - axis])
+            walled += bool(extent >= min_side_px and near_wall[on_side].mean() >= share)
+    return walled
+
+
 def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
            cameras_w: list[tuple[np.ndarray, float | None]], config: PlanConfig) -> list[PlanRoom]:
     segment_points = [np.array(s).reshape(2, 2) for w in walls for s in w.segments]
@@ -564,6 +595,10 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
         outline = contour.reshape(-1, 2)
         near_wall = cv2.dilate(barrier, np.ones((5, 5), np.uint8))[outline[:, 1], outline[:, 0]] > 0
         if near_wall.mean() < config.min_walled_fraction:
+            continue
+        # The floor seen in a corner (two walls and the floor between them, open to the unseen rest) is no room;
+        # a room seen from inside with its fourth wall behind the camera is.
+        if _walled_sides(outline, near_wall, config.min_side_walled, round(0.5 / cell)) < 3:
             continue
         contour = cv2.approxPolyDP(contour, 1.5, True).reshape(-1, 2)
         polygon = contour * cell + origin

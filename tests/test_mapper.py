@@ -228,6 +228,44 @@ def test_a_wall_seen_through_is_furniture_and_is_dropped():
     assert len(kept.walls) == 5
 
 
+def test_a_wall_seen_through_with_no_wall_behind_it_is_glass_and_stays():
+    """The ICL living room's glazed balcony wall: the layout saw the balcony through it, but no wall stands
+    behind it in the plan, so it is the room's wall and not furniture in front of one."""
+    def evidence(j, axis, sign, coordinate, stretches):
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.0)
+
+    three_walls = [evidence(0, 0, 1.0, 0.0, [[0, 4]]), evidence(2, 1, 1.0, 0.0, [[0, 4]]),
+                   evidence(3, 1, -1.0, 4.0, [[0, 4]])]
+    glass = evidence(4, 0, -1.0, 4.0, [[0.0, 4.0]])  # x = 4 facing -x, the balcony seen through it up to x = 6
+    fan = np.array([[1.0, 2.0], [0.0, 0.0], [6.0, 0.0], [6.0, 4.0], [0.0, 4.0]])
+    cameras = [(np.array([1.0, 2.0]), None)] * 3
+    plan = build_plan(three_walls + [glass], [fan] * 3, cameras, AssociationConfig(), PlanConfig())
+    assert any(w.normal == (-1.0, 0.0) and w.offset == -4.0 for w in plan.walls)
+    assert len(plan.rooms) == 1 and 12.0 < plan.rooms[0].area_m2 < 16.5  # the room, not the balcony's 8 m^2
+    # The balcony's own far wall found too: now the panel stands in front of a wall, and is furniture.
+    balcony = evidence(1, 0, -1.0, 6.0, [[0, 4]])
+    plan = build_plan(three_walls + [glass, balcony], [fan] * 3, cameras, AssociationConfig(), PlanConfig())
+    assert not any(w.normal == (-1.0, 0.0) and w.offset == -4.0 for w in plan.walls)
+
+
+def test_the_floor_seen_in_a_corner_is_no_room_but_a_room_seen_from_inside_is():
+    """Two walls and the floor between them, open to the unseen rest of a room, are no room (the ICL living
+    room's back wall and balcony wall); three walls with the camera on the open side are."""
+    def evidence(j, axis, sign, coordinate, stretches):
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5)
+
+    corner = [evidence(0, 0, 1.0, 0.0, [[0.0, 4.0]]), evidence(1, 1, 1.0, 0.0, [[0.0, 4.0]])]
+    cameras = [(np.array([2.0, 2.0]), None)] * 3
+    # The triangle of floor between them, seen from (2, 2): two thirds of its outline is wall.
+    fan = np.array([[2.0, 2.0], [0.0, 4.0], [0.0, 0.0], [4.0, 0.0]])
+    assert build_plan(corner, [fan] * 3, cameras, AssociationConfig(), PlanConfig()).rooms == ()
+    u_shape = corner + [evidence(2, 0, -1.0, 3.0, [[0.0, 4.0]])]
+    fan = np.array([[1.5, 3.0], [3.0, 3.0], [3.0, 0.0], [0.0, 0.0], [0.0, 3.0]])  # seen from its open side
+    rooms = build_plan(u_shape, [fan] * 3, [(np.array([1.5, 3.0]), None)] * 3, AssociationConfig(),
+                       PlanConfig()).rooms
+    assert len(rooms) == 1 and abs(rooms[0].area_m2 - 9.0) < 1.0
+
+
 def test_odometry_follows_a_synthetic_walk():
     from mapper.config import OdometryConfig
     from mapper.odometry import RGBDOdometry
@@ -581,7 +619,10 @@ def test_a_room_does_not_reach_past_the_outermost_walls():
     plan = build_plan(walls, [fan] * 3, [(np.array([5.0, 2.0]), None)] * 3, AssociationConfig(), PlanConfig())
     assert len(plan.rooms) == 1
     polygon = np.array(plan.rooms[0].polygon)
-    assert polygon[:, 0].min() > -0.35 and abs(plan.rooms[0].area_m2 - 24.0) < 1.5
+    # 24 m^2 less the 2 m^2 behind the camera its fan leaves out (the triangle (5, 2), (6, 0), (6, 4)).
+    assert polygon[:, 0].min() > -0.35 and abs(plan.rooms[0].area_m2 - 22.0) < 1.0
+    # The outer wall's two stretches stay although the fan runs through them: no wall stands behind them.
+    assert len(plan.walls) == 4
 
 
 def test_clip_fan_cuts_rays_at_walls_but_not_through_gaps_or_at_the_camera():

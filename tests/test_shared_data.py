@@ -53,8 +53,10 @@ def test_icl_office_reads_depth_first_associations_and_mirrors_negative_fy():
     assert literal > 2 * ours  # read literally (fy = +480, poses unmirrored) the frames do not overlay
 
 
-def test_icl_livingroom_maps_within_the_trajectory_target_with_its_back_wall(tmp_path):
-    """The issue's 3 cm against trajectory.log (1.55 cm at d7c1a4e; 3.89 cm when one keyframe's walls turned)."""
+def test_icl_livingroom_maps_within_the_trajectory_target_with_its_back_and_balcony_walls(tmp_path):
+    """The issue's 3 cm against trajectory.log (1.55 cm at d7c1a4e; 3.89 cm when one keyframe's walls turned),
+    and the room's two walls the camera saw, meeting in the corner: the back wall (3 m of it up to that
+    corner) and the glazed balcony wall (0.65 m of wall from the corner to the glass door)."""
     data, out = shared_dataset("icl_livingroom1_micro"), tmp_path / "map"
     assert floorplan("map", data, "--out", out).returncode == 0
     scored = floorplan("eval", out, data, "--json", tmp_path / "e.json")
@@ -62,4 +64,11 @@ def test_icl_livingroom_maps_within_the_trajectory_target_with_its_back_wall(tmp
     assert json.loads((tmp_path / "e.json").read_text())["graph"]["ate_rmse_m"] < 0.03
     plan = json.loads((out / "floorplan.json").read_text())
     lengths = [sum(np.hypot(x1 - x0, y1 - y0) for x0, y0, x1, y1 in wall["segments"]) for wall in plan["walls"]]
-    assert max(lengths) > 3.5  # the back wall, 4.0 m
+    back = int(np.argmax(lengths))
+    assert lengths[back] > 2.5
+    back_ends = np.array(plan["walls"][back]["segments"]).reshape(-1, 2)
+    across = [wall for wall in plan["walls"] if abs(np.dot(wall["normal"], plan["walls"][back]["normal"])) < 0.5]
+    balcony_ends = np.array([s for wall in across for s in wall["segments"]
+                             if np.hypot(s[2] - s[0], s[3] - s[1]) > 0.4]).reshape(-1, 2)
+    gaps = np.linalg.norm(balcony_ends[:, None] - back_ends[None], axis=2) if len(balcony_ends) else np.array([np.inf])
+    assert gaps.min() < 0.05  # a perpendicular wall over 0.4 m long ends where the back wall ends: the corner

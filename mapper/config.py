@@ -319,6 +319,10 @@ class MapperConfig:
     while the loop tracks on). Fixed, so that a run does not depend on how busy the machine is."""
     checkpoint_keyframes: int = 50
     """``floorplan map`` saves its state every this many keyframes, for ``--resume`` after a crash (0: never)."""
+    blend_frames: bool = True
+    """A frame between two keyframes is placed by odometry from both, blended by how far along it is (a drift
+    the graph removed at the later keyframe is removed from the frames before it); False: from the earlier
+    keyframe only."""
 
 
 @dataclass(frozen=True)

@@ -110,7 +110,7 @@ class WallGraph:
                      link_scale: float = 1.0,
                      floor_c: tuple[np.ndarray, float] | None = None,
                      walls: list[tuple[int, np.ndarray, np.ndarray, float]] = (),
-                     eye_height_m: float | None = None) -> None:
+                     eye_height_m: float | None = None, loose_vertical: bool = False) -> None:
         """Add keyframe ``k`` with its factors and update iSAM2.
 
         Parameters
@@ -133,10 +133,15 @@ class WallGraph:
         eye_height_m : float, optional
             The camera's usual height above the floor; a keyframe without a
             floor is held near it (``GraphConfig.eye_height_m`` sigma).
+        loose_vertical : bool
+            Widen the odometry link along the world's vertical only (by
+            ``lost_factor``): the keyframe's own floor placed its height
+            (a vertical slip), and the link still holds it in the horizontal.
         """
         copy = _frozen_copy
         self.journal.append(("add_keyframe", (k, copy(world_from_camera_guess), previous, copy(previous_from_camera),
-                                              tracking_ok, link_scale, copy(floor_c), copy(list(walls)), eye_height_m)))
+                                              tracking_ok, link_scale, copy(floor_c), copy(list(walls)), eye_height_m,
+                                              loose_vertical)))
         gtsam = _gtsam()
         c = self.config
         graph, values = gtsam.NonlinearFactorGraph(), gtsam.Values()
@@ -148,9 +153,16 @@ class WallGraph:
         if previous is not None and previous_from_camera is not None:
             scale = link_scale * (1.0 if tracking_ok else c.lost_factor)
             sigmas = scale * np.r_[np.full(3, c.odometry_rotation_rad), np.full(3, c.odometry_translation_m)]
+            noise = gtsam.noiseModel.Diagonal.Sigmas(sigmas)
+            if tracking_ok and loose_vertical:
+                # The link's error is in the keyframe's camera frame ([rotation, translation]): widen the
+                # translation along the world's up, seen from this camera, and nothing else.
+                up_c = np.asarray(world_from_camera_guess, np.float64)[:3, :3].T @ np.array([0.0, 0.0, 1.0])
+                covariance = np.diag(sigmas**2)
+                covariance[3:, 3:] += (c.lost_factor**2 - 1.0) * sigmas[3] ** 2 * np.outer(up_c, up_c)
+                noise = gtsam.noiseModel.Gaussian.Covariance(covariance)
             graph.add(gtsam.BetweenFactorPose3(self._x(previous), self._x(k),
-                                               gtsam.Pose3(np.asarray(previous_from_camera, np.float64)),
-                                               gtsam.noiseModel.Diagonal.Sigmas(sigmas)))
+                                               gtsam.Pose3(np.asarray(previous_from_camera, np.float64)), noise))
         if floor_c is not None:
             normal, d = floor_c
             if not self._floor:

@@ -65,6 +65,15 @@ def read_tum_trajectory(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     return np.array(stamps, np.float64), np.array(poses, np.float64).reshape(-1, 4, 4)
 
 
+def blend_poses(first: np.ndarray, second: np.ndarray, weight: float) -> np.ndarray:
+    """(4, 4) pose ``weight`` of the way from ``first`` to ``second``: rotation slerped, translation lerped."""
+    pose = np.eye(4)
+    turn = Rotation.from_matrix(first[:3, :3].T @ second[:3, :3]).as_rotvec()
+    pose[:3, :3] = first[:3, :3] @ Rotation.from_rotvec(weight * turn).as_matrix()
+    pose[:3, 3] = (1.0 - weight) * first[:3, 3] + weight * second[:3, 3]
+    return pose
+
+
 def write_tum_trajectory(path: str | Path, timestamps: np.ndarray, world_from_camera: np.ndarray) -> None:
     """Write ``timestamp tx ty tz qx qy qz qw`` lines (camera-to-world)."""
     lines = ["# timestamp tx ty tz qx qy qz qw (world_from_camera)"]

@@ -10,6 +10,7 @@ placed with odometry alone (no graph), so that a run shows what the graph buys.
 
 from __future__ import annotations
 
+import bisect
 import logging
 import time
 from dataclasses import dataclass, field
@@ -23,6 +24,7 @@ from mapper.keyframe_parsing import KeyframeParser
 from mapper.observe import KeyframeObservation
 from mapper.odometry import RGBDOdometry, is_keyframe, motion_since
 from mapper.plan import FloorPlan, WallEvidence, build_plan
+from mapper.poses import blend_poses
 from mapper.sources.base import FrameSource, SkippedFrame
 
 log = logging.getLogger(__name__)
@@ -155,7 +157,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         previous = keyframes[-1] if keyframes else None
         between = None if previous is None else np.linalg.inv(graph_odom[previous]) @ key_odom
         guess = world_from_odom @ key_odom if previous is None else graph.pose(previous) @ between
-        walls, misread_floor = [], False
+        walls, misread_floor, loose_vertical = [], False, False
         if observation is not None and previous is not None and mapper.association.manhattan_snap:
             snapped = manhattan_snap(guess, observation.floor_normal_c, observation.walls)
             if motion_since(np.linalg.inv(guess) @ snapped)[1] > mapper.association.slip_deg:
@@ -169,8 +171,9 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                 usual = float(np.median(heights))
                 if abs(guessed - measured) > mapper.association.height_slip_m:
                     if abs(measured - usual) < abs(guessed - usual):
-                        # A vertical slip (a jolt, a view without depth): the keyframe's own floor places it.
-                        link_ok = False
+                        # A vertical slip (a jolt, a view without depth): the keyframe's own floor places it,
+                        # the link still holds it in the horizontal.
+                        loose_vertical = True
                         corrections["lifted"] += 1
                         guess = guess.copy()
                         guess[2, 3] = floor_w[1] + measured
@@ -190,7 +193,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
             heights.append(observation.camera_height_m)
         graph.add_keyframe(k, guess, previous, between, link_ok,
                            mapper.graph.gt_link_factor if poses == "gt" else 1.0, floor, walls,
-                           float(np.median(heights)) if heights else None)
+                           float(np.median(heights)) if heights else None, loose_vertical)
         keyframes.append(k)
         graph_odom[k] = key_odom
         if walls:
@@ -270,16 +273,9 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
 
         raise InputError(f"{source.path}: no frame had a recoverable floor; nothing to map")
     optimized = graph.poses()
-    first_key = keyframes[0]
-    world_poses, odometry_world = [], []
-    for anchor, odom_pose in zip(anchors, odometry_poses):
-        odometry_world.append(world_from_odom @ odom_pose)
-        if anchor is None or anchor[0] not in optimized:  # before the map started: hang it off the first keyframe
-            first_odom = np.linalg.inv(world_from_odom) @ optimized[first_key]
-            world_poses.append(optimized[first_key] @ np.linalg.inv(first_odom) @ odom_pose)
-        else:
-            key, key_from_camera = anchor
-            world_poses.append(optimized[key] @ key_from_camera)
+    world_poses = frame_poses(frame_indices, anchors, odometry_poses, optimized, graph_odom, world_from_odom,
+                              keyframes[0], mapper.blend_frames)
+    odometry_world = [world_from_odom @ odom_pose for odom_pose in odometry_poses]
     odometry_by_frame = dict(zip(frame_indices, odometry_poses))
     odometry_keyposes = {k: world_from_odom @ odometry_by_frame[k] for k in keyframes}
 
@@ -289,6 +285,46 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     timings["graph_estimate"] = list(graph.estimate_ms)
     return MapResult(plan, plan_odometry, frame_indices, np.array(stamps), np.array(world_poses),
                      np.array(odometry_world), keyframes, len(landmarks), lost, failures, timings, corrections)
+
+
+def frame_poses(frame_indices: list[int], anchors: list, odometry_poses: list[np.ndarray],
+                optimized: dict[int, np.ndarray], keyframe_odometry: dict[int, np.ndarray],
+                world_from_odom: np.ndarray, first_key: int, blend: bool = True) -> list[np.ndarray]:
+    """world_from_camera of every frame from the optimized keyframes and the odometry between them.
+
+    Parameters
+    ----------
+    frame_indices : list of int
+    anchors : list of (keyframe, (4, 4) keyframe_from_camera) or None
+        Each frame's latest keyframe at the time and the odometry since (None: before the first).
+    odometry_poses : list of (4, 4)
+        odom_from_camera of each frame.
+    optimized : dict of keyframe -> (4, 4)
+        The graph's world_from_camera.
+    keyframe_odometry : dict of keyframe -> (4, 4)
+        odom_from_camera of each keyframe in the graph.
+    blend : bool
+        Between two keyframes, place a frame by odometry from the one before and back from the one after,
+        blended by how far along it is (``mapper.blend_frames``): a drift that grew frame by frame (a slide
+        in front of a blank wall) and that the graph took out at the later keyframe is taken out of the
+        frames before it too. False: from the keyframe before only.
+    """
+    mapped_keys = sorted(optimized)
+    poses = []
+    for index, anchor, odom_pose in zip(frame_indices, anchors, odometry_poses):
+        if anchor is None or anchor[0] not in optimized:  # before the map started: hang it off the first keyframe
+            first_odom = np.linalg.inv(world_from_odom) @ optimized[first_key]
+            poses.append(optimized[first_key] @ np.linalg.inv(first_odom) @ odom_pose)
+            continue
+        key, key_from_camera = anchor
+        pose = optimized[key] @ key_from_camera
+        later = bisect.bisect_right(mapped_keys, key)
+        if blend and later < len(mapped_keys) and index > key:
+            after = mapped_keys[later]
+            from_after = optimized[after] @ np.linalg.inv(keyframe_odometry[after]) @ odom_pose
+            pose = blend_poses(pose, from_after, (index - key) / (after - key))
+        poses.append(pose)
+    return poses
 
 
 _LOOP_STATE = ("landmarks", "observations", "timings", "frame_indices", "stamps", "anchors", "odometry_poses",

@@ -266,6 +266,60 @@ def test_the_floor_seen_in_a_corner_is_no_room_but_a_room_seen_from_inside_is():
     assert len(rooms) == 1 and abs(rooms[0].area_m2 - 9.0) < 1.0
 
 
+def test_frames_between_keyframes_share_the_correction_the_graph_made_at_the_next_one():
+    """Odometry drifting 1 cm a frame (a slide in front of a blank wall), keyframe 10 put back by the graph:
+    blended, the frames between lose the drift too; from the keyframe before only, they keep it."""
+    from mapper.session import frame_poses
+
+    odometry = [np.eye(4) for _ in range(13)]
+    for i, pose in enumerate(odometry):
+        pose[0, 3] = 0.01 * i
+    anchors = [(0 if i < 10 else 10, np.linalg.inv(odometry[0 if i < 10 else 10]) @ odometry[i]) for i in range(13)]
+    optimized = {0: np.eye(4), 10: np.eye(4)}  # the graph: the camera never moved
+    keyframe_odometry = {0: odometry[0], 10: odometry[10]}
+    args = (list(range(13)), anchors, odometry, optimized, keyframe_odometry, np.eye(4), 0)
+    blended = np.array([pose[0, 3] for pose in frame_poses(*args, blend=True)])
+    assert np.allclose(blended[:11], 0.0, atol=1e-12)
+    assert np.allclose(blended[11:], [0.01, 0.02])  # after the last keyframe: odometry from it
+    forward = np.array([pose[0, 3] for pose in frame_poses(*args, blend=False)])
+    assert np.allclose(forward[:10], 0.01 * np.arange(10))
+
+
+def test_blend_poses_slerps_the_rotation_and_lerps_the_translation():
+    from scipy.spatial.transform import Rotation
+
+    from mapper.poses import blend_poses
+
+    first, second = np.eye(4), np.eye(4)
+    second[:3, :3] = Rotation.from_euler("z", 90, degrees=True).as_matrix()
+    second[:3, 3] = [2.0, 0.0, 0.0]
+    middle = blend_poses(first, second, 0.25)
+    assert np.allclose(Rotation.from_matrix(middle[:3, :3]).as_euler("xyz", degrees=True), [0, 0, 22.5])
+    assert np.allclose(middle[:3, 3], [0.5, 0.0, 0.0])
+    assert np.allclose(blend_poses(first, second, 1.0), second) and np.allclose(blend_poses(first, second, 0.0), first)
+
+
+def test_a_link_loosened_in_height_only_lets_the_floor_place_the_height_and_still_holds_the_rest():
+    """A keyframe's own floor 0.3 m off the height odometry gave it (a vertical slip): loosened along the
+    vertical only, the link lets the floor put it at its height; a tight link would hold it (and tilt the
+    floor); the horizontal stays the link's either way."""
+    from mapper.config import GraphConfig
+    from mapper.graph import WallGraph
+
+    heights = {}
+    for loose in (False, True):
+        graph = WallGraph(GraphConfig())
+        graph.add_keyframe(0, np.eye(4), floor_c=(np.array([0.0, 0.0, 1.0]), -1.4))
+        step = np.eye(4)
+        step[0, 3] = 1.0
+        graph.add_keyframe(1, step, 0, step.copy(), True, 1.0, (np.array([0.0, 0.0, 1.0]), -1.1), [], 1.4,
+                           loose_vertical=loose)
+        position = graph.pose(1)[:3, 3]
+        assert abs(position[0] - 1.0) < 0.01 and abs(position[1]) < 0.01
+        heights[loose] = position[2]
+    assert abs(heights[True] + 0.3) < 0.02 and heights[False] > -0.1
+
+
 def test_odometry_follows_a_synthetic_walk():
     from mapper.config import OdometryConfig
     from mapper.odometry import RGBDOdometry

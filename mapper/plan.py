@@ -15,8 +15,10 @@ n the unit 2D normal pointing into the space it was seen from.
    walls, each ray cut where it crosses a wall of the plan: no floor is seen
    through a wall) rasterized, walls and door gaps drawn across it as barriers; each
    connected piece of free floor large enough, outlined mostly by walls and
-   walled on three sides of its bounding box at least (not a corner's floor), is a room, its outline a polygon, its ceiling the median ceiling height seen from inside it (the
-   building's median where fewer than ``min_ceiling_readings`` keyframes in it saw the ceiling).
+   walled on three sides of its bounding box at least (not a corner's
+   floor), is a room, its outline a polygon, its ceiling the median ceiling
+   height seen from inside it (the building's median where fewer than
+   ``min_ceiling_readings`` keyframes in it saw the ceiling).
 """
 
 from __future__ import annotations

@@ -310,11 +310,12 @@ def frame_poses(frame_indices: list[int], anchors: list, odometry_poses: list[np
         frames before it too. False: from the keyframe before only.
     """
     mapped_keys = sorted(optimized)
+    # Before the map started a frame hangs off the first keyframe (world_from_odom, up to rounding).
+    world_from_odom_first = optimized[first_key] @ np.linalg.inv(np.linalg.inv(world_from_odom) @ optimized[first_key])
     poses = []
     for index, anchor, odom_pose in zip(frame_indices, anchors, odometry_poses):
-        if anchor is None or anchor[0] not in optimized:  # before the map started: hang it off the first keyframe
-            first_odom = np.linalg.inv(world_from_odom) @ optimized[first_key]
-            poses.append(optimized[first_key] @ np.linalg.inv(first_odom) @ odom_pose)
+        if anchor is None or anchor[0] not in optimized:
+            poses.append(world_from_odom_first @ odom_pose)
             continue
         key, key_from_camera = anchor
         pose = optimized[key] @ key_from_camera

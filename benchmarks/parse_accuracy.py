@@ -66,6 +66,8 @@ def main() -> None:
           f"fully correct {pooled['fully_correct']} ({100 * pooled['fully_correct_share']:.0f} %), "
           f"one wrong {pooled['one_error']}, two or more {pooled['two_or_more']}   "
           f"[paper: 20 / 16 / 2 of 38 = {100 * 20 / 38:.0f} % fully correct]")
+    print(f"     {pooled['wall_errors']} wrong walls, {pooled['errors_beyond_range']} of them mostly beyond 4.5 m "
+          f"(no depth there); fully correct but for those: {pooled['fully_correct_in_range']}")
     record = {"benchmark": "parse_accuracy", "seeds": args.seeds, "views_per_seed": args.views,
               "layout_cost": config.parser.layout.cost, "per_seed": per_seed, "all": pooled,
               "seconds": round(time.perf_counter() - started, 1), "work": str(work),

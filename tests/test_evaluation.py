@@ -45,6 +45,21 @@ def test_small_walls_are_not_counted_and_in_range_masks():
     score = score_frame(predicted, truth, in_range=in_range)
     assert score.walls_scored == 2 and score.wall_errors == 2
     assert score.in_range_accuracy == 1.0 and score.pixel_accuracy == pytest.approx(0.4)
+    assert score.errors_beyond_range == 2  # both walls lie beyond range (only the floor is in range)
     summary = summarize([score, score_frame(scene(), scene())])
     assert summary["fully_correct"] == 1 and summary["two_or_more"] == 1
+    assert summary["wall_errors"] == 2 and summary["errors_beyond_range"] == 2
+    assert summary["fully_correct_in_range"] == 2  # the first frame's errors are all beyond range
     assert summary["paper"]["fully_correct"] == 20
+
+
+def test_a_wrong_wall_within_range_is_not_excused():
+    truth = scene()
+    predicted = scene()
+    predicted[:60, 40:] = 1  # wall 13 taken for floor
+    in_range = np.ones(truth.shape, bool)
+    in_range[:60, :40] = False  # wall 10 lies beyond range, wall 13 within
+    score = score_frame(predicted, truth, in_range=in_range)
+    assert score.wall_errors == 1 and score.errors_beyond_range == 0
+    assert summarize([score])["fully_correct_in_range"] == 0
+    assert score_frame(predicted, truth).errors_beyond_range == 0  # no range mask: nothing is excused

@@ -30,4 +30,6 @@ def run(args) -> int:
           f"paper: {p['fully_correct']} of {p['frames']} ({100 * p['fully_correct_share']:.0f} %)")
     print(f"one wall wrong         {s['one_error']}   paper: {p['one_error']}")
     print(f"two or more wrong      {s['two_or_more']}   paper: {p['two_or_more']}")
+    print(f"  wrong walls          {s['wall_errors']}, of them {s['errors_beyond_range']} mostly beyond {args.max_depth:g} m; "
+          f"fully correct but for those: {s['fully_correct_in_range']}")
     return 0

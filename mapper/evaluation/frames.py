@@ -17,7 +17,10 @@ underside of a lintel) are not scored. Beside the accuracy over all floor and
 wall pixels, the accuracy over those whose ground-truth layout lies within
 the sensor's range (``gt/layout_depth`` <= ``max_depth_m``, 4.5 m for a
 Kinect) is reported too: beyond it a single frame has no evidence (the
-paper's fourth failure case, "beyond the range of the sensor").
+paper's fourth failure case, "beyond the range of the sensor"). Likewise
+each wall error is told apart by where the wall lies: one whose pixels are
+mostly beyond that range is counted in ``errors_beyond_range`` too, and the
+frames whose every error is such a wall in ``fully_correct_in_range``.
 """
 
 from __future__ import annotations
@@ -51,6 +54,8 @@ class FrameScore:
     """Of those, walls with less than ``min_wall_recall`` of their pixels on their matched wall."""
     matches: dict
     """Ground-truth plane id -> predicted wall id."""
+    errors_beyond_range: int = 0
+    """Of ``wall_errors``, walls most of whose pixels lie beyond the sensor's range (``in_range`` False)."""
 
 
 def score_frame(predicted: np.ndarray, truth: np.ndarray, index: int = 0, min_wall_fraction: float = 0.02,
@@ -89,7 +94,7 @@ def score_frame(predicted: np.ndarray, truth: np.ndarray, index: int = 0, min_wa
     accuracy = float(correct.sum() / n_scored) if n_scored else 1.0
     near = scored if in_range is None else scored & in_range
     in_range_accuracy = float(correct[near].mean()) if near.any() else 1.0
-    walls_scored = errors = 0
+    walls_scored = errors = beyond = 0
     for gt in gt_walls:
         mask = truth == gt
         if mask.sum() < min_wall_fraction * truth.size:
@@ -97,8 +102,9 @@ def score_frame(predicted: np.ndarray, truth: np.ndarray, index: int = 0, min_wa
         walls_scored += 1
         if (predicted[mask] == matches.get(int(gt), -1)).mean() < min_wall_recall:
             errors += 1
+            beyond += in_range is not None and float(in_range[mask].mean()) < 0.5
     return FrameScore(index, accuracy, n_scored, in_range_accuracy, walls_scored, errors,
-                      {str(k): v for k, v in matches.items()})
+                      {str(k): v for k, v in matches.items()}, int(beyond))
 
 
 def read_labels(path: Path) -> np.ndarray:
@@ -161,4 +167,7 @@ def summarize(scores: list[FrameScore]) -> dict:
             "pixel_accuracy_pooled": round(float(pooled), 4),
             "in_range_accuracy_mean": round(float(np.mean([s.in_range_accuracy for s in scores])), 4),
             **counts, "fully_correct_share": round(counts["fully_correct"] / n, 4),
+            "wall_errors": sum(s.wall_errors for s in scores),
+            "errors_beyond_range": sum(s.errors_beyond_range for s in scores),
+            "fully_correct_in_range": sum(s.wall_errors == s.errors_beyond_range for s in scores),
             "paper": {**PAPER_COUNTS, "fully_correct_share": round(20 / 38, 4)}}

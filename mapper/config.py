@@ -125,9 +125,15 @@ class OdometryConfig:
     """... or a turn faster than this, degrees/s."""
     feature_guess: bool = True
     """Start the dense alignment from an ORB + PnP estimate of the step (large or fast motions)."""
-    degenerate_eigenvalue: float = 0.06
+    degenerate_eigenvalue: float = 0.02
     """Below this smallest eigenvalue of the normals' scatter, depth alone cannot pin translation
-    (corridor, lone wall) and intensity joins in ('hybrid')."""
+    (corridor, lone wall) and intensity joins in ('hybrid'). 0.06 with ``smooth_normals = false``, whose
+    noisy normals raise every eigenvalue."""
+    smooth_normals: bool = True
+    """Normals for the degeneracy test from the mean depth of each 8 x 8 cell (cells and triangles across a
+    depth edge left out) instead of one reading per cell. With one reading, the Kinect's noise at 2.5 m
+    tilts the normals enough that a lone wall and the floor look constrained sideways (smallest eigenvalue
+    0.065 where the geometry gives 0.001), and depth alone then slides along the wall."""
     keep_prediction: bool = True
     """In such a view with no feature matches either (a blank wall), keep the constant-velocity motion along
     the directions depth cannot see (Zhang et al. 2016); False: the aligner's answer in every direction."""

@@ -140,7 +140,7 @@ class RGBDOdometry:
             if features is not None:
                 guess, featured = features, True
         method = self._method
-        information = alignment_information(frame.depth_m, frame.intrinsics)
+        information = alignment_information(frame.depth_m, frame.intrinsics, smooth=self.config.smooth_normals)
         degenerate = information is None or \
             np.linalg.eigvalsh(information[3:, 3:])[0] < self.config.degenerate_eigenvalue
         if method != self._fallback and degenerate:
@@ -325,7 +325,8 @@ def odometry_method(o3d, name: str):
 
 
 def alignment_information(depth_m: np.ndarray, intrinsics: CameraIntrinsics,
-                          grid: tuple[int, int] = (80, 60)) -> np.ndarray | None:
+                          grid: tuple[int, int] = (80, 60), smooth: bool = False,
+                          max_jump: float = 0.05) -> np.ndarray | None:
     """Information matrix of point-to-plane alignment on this view, (6, 6), per point; None with too few normals.
 
     The mean of J^T J over a coarse grid of the view's points p and surface
@@ -335,15 +336,28 @@ def alignment_information(depth_m: np.ndarray, intrinsics: CameraIntrinsics,
     see: along a corridor (walls and floor only), or sliding and spinning in
     front of a lone wall (Zhang, Kaess & Singh, "On degeneracy of
     optimization-based state estimation problems", ICRA 2016).
+
+    With ``smooth``, each grid cell's point is the mean of its readings
+    (none where fewer than half read, or where they spread more than
+    ``max_jump`` times their depth), and triangles across a depth edge give
+    no normal: one reading per cell carries the sensor's full noise (1 cm at
+    2.5 m on a 4 cm cell spacing), whose tilted normals raise every
+    eigenvalue, and an occluding edge's triangles point sideways.
     """
     gw, gh = grid
-    depth = cv2.resize(depth_m.astype(np.float32), (gw, gh), interpolation=cv2.INTER_NEAREST)
+    if smooth:
+        depth = _cell_mean_depth(depth_m, grid, max_jump)
+    else:
+        depth = cv2.resize(depth_m.astype(np.float32), (gw, gh), interpolation=cv2.INTER_NEAREST)
     step_u, step_v = intrinsics.width / gw, intrinsics.height / gh
     u = ((np.arange(gw) + 0.5) * step_u - 0.5 - intrinsics.cx) / intrinsics.fx
     v = ((np.arange(gh) + 0.5) * step_v - 0.5 - intrinsics.cy) / intrinsics.fy
     points = np.stack([u[None, :] * depth, v[:, None] * depth, depth], axis=-1).astype(np.float64)
     normals = np.cross(points[:-1, 1:] - points[:-1, :-1], points[1:, :-1] - points[:-1, :-1])
     valid = (depth[1:, :-1] > 0) & (depth[:-1, 1:] > 0) & (depth[:-1, :-1] > 0)
+    if smooth:  # a triangle across a depth edge has no surface normal
+        d0 = depth[:-1, :-1]
+        valid &= (np.abs(depth[:-1, 1:] - d0) < max_jump * d0) & (np.abs(depth[1:, :-1] - d0) < max_jump * d0)
     normals, points = normals[valid], points[:-1, :-1][valid]
     length = np.linalg.norm(normals, axis=1)
     keep = length > 1e-9
@@ -352,6 +366,19 @@ def alignment_information(depth_m: np.ndarray, intrinsics: CameraIntrinsics,
         return None
     jacobian = np.concatenate([np.cross(points, normals), normals], axis=1)
     return jacobian.T @ jacobian / len(jacobian)
+
+
+def _cell_mean_depth(depth_m: np.ndarray, grid: tuple[int, int], max_jump: float) -> np.ndarray:
+    """Mean depth of each grid cell's readings; 0 where fewer than half read or they spread past ``max_jump``."""
+    depth = depth_m.astype(np.float32, copy=False)
+    valid = (depth > 0).astype(np.float32)
+    share = cv2.resize(valid, grid, interpolation=cv2.INTER_AREA)
+    total = cv2.resize(depth, grid, interpolation=cv2.INTER_AREA)
+    squares = cv2.resize(depth * depth, grid, interpolation=cv2.INTER_AREA)
+    enough = share >= 0.5
+    mean = np.where(enough, total / np.maximum(share, 1e-6), 0.0)
+    spread = np.sqrt(np.maximum(np.where(enough, squares / np.maximum(share, 1e-6), 0.0) - mean ** 2, 0.0))
+    return np.where(enough & (spread < max_jump * mean), mean, 0.0).astype(np.float32)
 
 
 def geometric_degeneracy(depth_m: np.ndarray, intrinsics: CameraIntrinsics, grid: tuple[int, int] = (80, 60)) -> float:

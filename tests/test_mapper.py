@@ -378,6 +378,26 @@ def test_facing_a_blank_wall_keeps_the_predicted_slide_and_spin():
     assert np.allclose(step[:3, :3], np.eye(3), atol=1e-3)
 
 
+@pytest.mark.parametrize("panel", [False, True])
+def test_a_noisy_lone_wall_is_blind_sideways_with_cell_mean_normals(panel):
+    """Kinect noise at 2.5 m tilts one-reading normals; cell means see the wall and floor for what they are."""
+    from frame_parser.frame import CameraIntrinsics
+    from mapper.odometry import alignment_information
+
+    intrinsics = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    rays_y = np.broadcast_to(((np.arange(480) - 239.5) / 525.0)[:, None], (480, 640))
+    depth = np.minimum(2.5, np.where(rays_y > 0, 0.8 / np.maximum(rays_y, 1e-9), np.inf))
+    if panel:  # a door leaf 1 m ahead on the left, parallel to the wall: its edges are no sideways evidence
+        depth[:, :200] = np.minimum(depth[:, :200], 1.0)
+    rng = np.random.default_rng(3)
+    noisy = depth + rng.normal(0.0, 1.0, depth.shape) * 1.425e-3 * depth ** 2  # the Kinect's sigma_Z = c Z^2
+    smooth = alignment_information(noisy, intrinsics, smooth=True)
+    values, vectors = np.linalg.eigh(smooth[3:, 3:])
+    assert values[0] < 0.005 and abs(vectors[0, 0]) > 0.99  # sliding along the wall: unseen
+    raw = alignment_information(noisy, intrinsics)
+    assert np.linalg.eigvalsh(raw[3:, 3:])[0] > 0.03  # what one reading per cell made of it
+
+
 @pytest.mark.parametrize("confirm", [True, False])
 def test_a_feature_guess_the_alignment_moved_does_not_decide_the_blind_motion(confirm):
     from frame_parser.frame import CameraIntrinsics, RGBDFrame

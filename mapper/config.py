@@ -141,9 +141,10 @@ class OdometryConfig:
     """In such a view, the ORB guess's motion along the blind directions is kept only when the alignment left
     the guess within one acceleration gate (its seen part confirmed); otherwise the prediction's, and after a
     second opinion too. False: the ORB guess's always, the second opinion's as it comes."""
-    blind_damping: float = 0.8
+    blind_damping: float = 0.9
     """... the prediction's translation shrunk by this factor each such frame (a camera that stops in front
-    of a blank wall must not be carried on; 1: constant velocity)."""
+    of a blank wall must not be carried on; 1: constant velocity). 0.8 lost a fifth of every step of a
+    turn walked past a blank wall; a factor per frame, so at 30 Hz the prediction fades twice as fast."""
     max_accel_m_s2: float = 5.0
     """A step that departs from the constant-velocity prediction by more than this acceleration (or the
     next) is re-aligned with the other method and the answer nearer the prediction kept, m/s^2 (0: off)."""

@@ -141,6 +141,10 @@ class OdometryConfig:
     """In such a view, the ORB guess's motion along the blind directions is kept only when the alignment left
     the guess within one acceleration gate (its seen part confirmed); otherwise the prediction's, and after a
     second opinion too. False: the ORB guess's always, the second opinion's as it comes."""
+    steady_prior: bool = True
+    """... the prediction is the last *trusted* step when the last step was a surprise (it departed from its own
+    prediction and no second opinion brought it back): a weakly seen view that slid 8 cm in one frame was
+    otherwise carried on, blind frame after blind frame (synthetic:3, frames 2056-2067). False: the last step."""
     blind_damping: float = 0.9
     """... the prediction's translation shrunk by this factor each such frame (a camera that stops in front
     of a blank wall must not be carried on; 1: constant velocity). 0.8 lost a fifth of every step of a

@@ -80,6 +80,8 @@ class RGBDOdometry:
         self._velocity = np.eye(4)
         self._trusted = False
         """Whether the constant-velocity prediction may be coasted onto (see OdometryConfig.max_coast_s)."""
+        self._steady = np.eye(4)
+        """The last step that was trusted: what a blind view's unseen motion is taken from after a surprise."""
         self._coasting = 0
         """Frames coasted in a row."""
         self._time: float | None = None
@@ -92,7 +94,8 @@ class RGBDOdometry:
 
     def state(self) -> dict:
         """The tracker's memory besides the previous frame itself (see :meth:`restore`), for a checkpoint."""
-        return {"velocity": self._velocity.copy(), "trusted": self._trusted, "coasting": self._coasting,
+        return {"velocity": self._velocity.copy(), "steady": self._steady.copy(), "trusted": self._trusted,
+                "coasting": self._coasting,
                 "time": self._time, "dt": self._dt, "coasted": self.coasted}
 
     def restore(self, state: dict, previous: RGBDFrame | None) -> None:
@@ -103,6 +106,7 @@ class RGBDOdometry:
         next frame exactly as the uninterrupted run did.
         """
         self._velocity = np.array(state["velocity"], np.float64)
+        self._steady = np.array(state.get("steady", state["velocity"]), np.float64)
         self._trusted, self._coasting = bool(state["trusted"]), int(state["coasting"])
         self._time, self._dt, self.coasted = state["time"], float(state["dt"]), int(state["coasted"])
         self._previous = self._features = None
@@ -147,16 +151,19 @@ class RGBDOdometry:
             method = self._fallback  # too few surface orientations to pin translation: add intensity
         transform, fitness = self._align(image, previous, guess, method)
         blind_prior = None  # where the motion depth cannot see comes from, in a degenerate view
+        # The prediction for it: the last step, unless that step was itself a surprise (a weakly seen view
+        # that slid, a turn's first frame) -- carried on, one slide becomes many: then the last trusted one.
+        predicted = self._velocity if self._trusted or not self.config.steady_prior else self._steady
         if degenerate and information is not None and self.config.keep_prediction:
             if not featured:
                 # No features (a blank wall): the prediction's, its translation damped so that a camera that stops
                 # (to turn, say) in front of the wall is not carried on forever.
-                blind_prior = guess.copy()
+                blind_prior = predicted.copy()
                 blind_prior[:3, 3] *= self.config.blind_damping  # turning goes on, walking may have stopped
             elif self.config.confirm_features and self._gates_apart(guess, transform) > 1.0:
                 # The alignment moved the feature guess where depth can see: its blind part is no better (matches
                 # on a blank wall's noise or a carpet's speckle), and the prediction's is.
-                blind_prior = self._velocity
+                blind_prior = predicted
         if blind_prior is not None:
             transform = keep_observable(blind_prior, transform, information, self.config.degenerate_eigenvalue)
         coasted = self.coasted
@@ -180,6 +187,8 @@ class RGBDOdometry:
         self._coasting = self._coasting + 1 if self.coasted > coasted else 0
         self._trusted = ok and (not surprising or 0 < self._coasting * self._dt <= self.config.max_coast_s)
         self._velocity = transform
+        if self._trusted:
+            self._steady = transform
         return OdometryStep(transform, fitness, ok, doubtful)
 
     def _second_opinion(self, image, previous, guess: np.ndarray, method, transform: np.ndarray, fitness: float,

@@ -429,6 +429,36 @@ def test_a_feature_guess_the_alignment_moved_does_not_decide_the_blind_motion(co
     assert abs(last[2, 3]) < 1e-6 and last[0, 3] == pytest.approx(0.03 if confirm else 0.10, abs=1e-3)
 
 
+@pytest.mark.parametrize("steady", [True, False])
+def test_a_blind_view_does_not_carry_on_a_slide_that_was_a_surprise(steady):
+    """One step slid along a blank wall (confirmed features, 9 cm off the walk); the next blind frame's motion."""
+    from frame_parser.frame import CameraIntrinsics, RGBDFrame
+    from mapper.config import OdometryConfig
+    from mapper.odometry import RGBDOdometry
+
+    intrinsics = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    rays_y = np.broadcast_to(((np.arange(480) - 239.5) / 525.0)[:, None], (480, 640))
+    depth = np.minimum(3.0, np.where(rays_y > 0, 0.8 / np.maximum(rays_y, 1e-9), np.inf)).astype(np.float32)
+    rgb = np.full((480, 640, 3), 128, np.uint8)
+    config = OdometryConfig(steady_prior=steady)
+    odometry = RGBDOdometry(intrinsics, config)
+    walk, slide = np.eye(4), np.eye(4)
+    walk[0, 3], slide[0, 3] = 0.03, 0.12  # along the wall: 3 cm a frame, then one step 9 cm further
+    guesses = iter([walk, walk, walk, slide, None])
+    odometry._feature_guess = lambda frame: next(guesses)
+
+    def align(image, previous, start, method):  # dense alignment here: pins z, keeps the start's x
+        aligned = start.copy()
+        aligned[2, 3] = 0.0
+        return aligned, 0.9
+
+    odometry._align = align
+    steps = [odometry.track(RGBDFrame(rgb, depth, intrinsics, index / 15.0, index)) for index in range(6)]
+    assert steps[4].previous_from_current[0, 3] == pytest.approx(0.12) and steps[4].doubtful  # the surprise itself
+    expected = 0.03 if steady else 0.12  # the last trusted step's, or the slide's carried on
+    assert steps[5].previous_from_current[0, 3] == pytest.approx(expected * config.blind_damping, abs=1e-6)
+
+
 def test_tracking_depth_averages_agreeing_readings_and_keeps_edges():
     from mapper.odometry import block_mean_depth
 

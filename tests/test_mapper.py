@@ -398,32 +398,42 @@ def test_a_noisy_lone_wall_is_blind_sideways_with_cell_mean_normals(panel):
     assert np.linalg.eigvalsh(raw[3:, 3:])[0] > 0.03  # what one reading per cell made of it
 
 
-@pytest.mark.parametrize("confirm", [True, False])
-def test_a_feature_guess_the_alignment_moved_does_not_decide_the_blind_motion(confirm):
+def _track_a_blind_wall(config, guesses: list, frames: int) -> list:
+    """Odometry steps over a wall 3 m ahead and the floor 0.8 m below, where sliding along x changes nothing
+    depth sees: ORB guesses as given (None: no features), dense alignment that pins z and keeps the start's x."""
     from frame_parser.frame import CameraIntrinsics, RGBDFrame
-    from mapper.config import OdometryConfig
     from mapper.odometry import RGBDOdometry
 
-    # A wall 3 m ahead and the floor 0.8 m below: sliding along x changes nothing depth sees.
     intrinsics = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
     rays_y = np.broadcast_to(((np.arange(480) - 239.5) / 525.0)[:, None], (480, 640))
     depth = np.minimum(3.0, np.where(rays_y > 0, 0.8 / np.maximum(rays_y, 1e-9), np.inf)).astype(np.float32)
     rgb = np.full((480, 640, 3), 128, np.uint8)
-    odometry = RGBDOdometry(intrinsics, OdometryConfig(confirm_features=confirm))
-    walk = np.eye(4)
-    walk[0, 3] = 0.03  # 3 cm per frame along the wall (0.45 m/s at 15 Hz)
-    wrong = np.eye(4)
-    wrong[0, 3], wrong[2, 3] = 0.10, 0.06  # ORB matches on noise: 10 cm along the wall and 6 cm toward it
-    guesses = iter([walk, walk, walk, wrong])
-    odometry._feature_guess = lambda frame: next(guesses)
+    odometry = RGBDOdometry(intrinsics, config)
+    queue = iter(guesses)
+    odometry._feature_guess = lambda frame: next(queue)
 
-    def align(image, previous, start, method):  # what dense alignment does here: pins z, keeps the start's x
+    def align(image, previous, start, method):
         aligned = start.copy()
         aligned[2, 3] = 0.0
         return aligned, 0.9
 
     odometry._align = align
-    steps = [odometry.track(RGBDFrame(rgb, depth, intrinsics, index / 15.0, index)) for index in range(5)]
+    return [odometry.track(RGBDFrame(rgb, depth, intrinsics, index / 15.0, index)) for index in range(frames)]
+
+
+def _slide_x(metres: float, toward_m: float = 0.0) -> np.ndarray:
+    step = np.eye(4)
+    step[0, 3], step[2, 3] = metres, toward_m
+    return step
+
+
+@pytest.mark.parametrize("confirm", [True, False])
+def test_a_feature_guess_the_alignment_moved_does_not_decide_the_blind_motion(confirm):
+    from mapper.config import OdometryConfig
+
+    walk = _slide_x(0.03)  # 3 cm per frame along the wall (0.45 m/s at 15 Hz)
+    wrong = _slide_x(0.10, 0.06)  # ORB matches on noise: 10 cm along the wall and 6 cm toward it
+    steps = _track_a_blind_wall(OdometryConfig(confirm_features=confirm), [walk, walk, walk, wrong], 5)
     assert all(abs(step.previous_from_current[0, 3] - 0.03) < 1e-6 for step in steps[1:4])  # confirmed guesses
     last = steps[-1].previous_from_current
     assert abs(last[2, 3]) < 1e-6 and last[0, 3] == pytest.approx(0.03 if confirm else 0.10, abs=1e-3)
@@ -432,28 +442,11 @@ def test_a_feature_guess_the_alignment_moved_does_not_decide_the_blind_motion(co
 @pytest.mark.parametrize("steady", [True, False])
 def test_a_blind_view_does_not_carry_on_a_slide_that_was_a_surprise(steady):
     """One step slid along a blank wall (confirmed features, 9 cm off the walk); the next blind frame's motion."""
-    from frame_parser.frame import CameraIntrinsics, RGBDFrame
     from mapper.config import OdometryConfig
-    from mapper.odometry import RGBDOdometry
 
-    intrinsics = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
-    rays_y = np.broadcast_to(((np.arange(480) - 239.5) / 525.0)[:, None], (480, 640))
-    depth = np.minimum(3.0, np.where(rays_y > 0, 0.8 / np.maximum(rays_y, 1e-9), np.inf)).astype(np.float32)
-    rgb = np.full((480, 640, 3), 128, np.uint8)
     config = OdometryConfig(steady_prior=steady)
-    odometry = RGBDOdometry(intrinsics, config)
-    walk, slide = np.eye(4), np.eye(4)
-    walk[0, 3], slide[0, 3] = 0.03, 0.12  # along the wall: 3 cm a frame, then one step 9 cm further
-    guesses = iter([walk, walk, walk, slide, None])
-    odometry._feature_guess = lambda frame: next(guesses)
-
-    def align(image, previous, start, method):  # dense alignment here: pins z, keeps the start's x
-        aligned = start.copy()
-        aligned[2, 3] = 0.0
-        return aligned, 0.9
-
-    odometry._align = align
-    steps = [odometry.track(RGBDFrame(rgb, depth, intrinsics, index / 15.0, index)) for index in range(6)]
+    walk, slide = _slide_x(0.03), _slide_x(0.12)  # along the wall: 3 cm a frame, then one step 9 cm further
+    steps = _track_a_blind_wall(config, [walk, walk, walk, slide, None], 6)
     assert steps[4].previous_from_current[0, 3] == pytest.approx(0.12) and steps[4].doubtful  # the surprise itself
     expected = 0.03 if steady else 0.12  # the last trusted step's, or the slide's carried on
     assert steps[5].previous_from_current[0, 3] == pytest.approx(expected * config.blind_damping, abs=1e-6)

@@ -49,12 +49,11 @@ class WallGraph:
         params = gtsam.ISAM2Params()
         params.setRelinearizeThreshold(self.config.relinearize_threshold)
         self._isam = gtsam.ISAM2(params)
-        self._estimate = gtsam.Values()
         self._keyframes: list[int] = []
         self._walls: set[int] = set()
         self._floor = False
         self.update_ms: list[float] = []  # iSAM2 update per keyframe
-        self.estimate_ms: list[float] = []  # reading every variable's estimate out after it
+        self.estimate_ms: list[float] = []  # the back-substitution after it (iSAM2's wildfire: the changed part only)
         self.journal: list[tuple[str, tuple]] = []
         """Every call that changed the graph, with its arguments: replaying them rebuilds it exactly
         (iSAM2 itself cannot be saved; see :meth:`replay`)."""
@@ -89,16 +88,13 @@ class WallGraph:
         """Diagonal noise with the Huber weight of the measurement's residual under the current estimate."""
         gtsam = _gtsam()
         sigmas = np.asarray(sigmas, np.float64)
-        if self._estimate.exists(key) and self._estimate.exists(self._x_last()):
-            predicted = self._estimate.atOrientedPlane3(key).transform(pose)
+        if self._keyframes and self._isam.valueExists(key):
+            predicted = self._plane(key).transform(pose)
             residual = gtsam.OrientedPlane3(np.asarray(measured, np.float64)).errorVector(predicted)
             whitened = float(np.linalg.norm(residual / sigmas))
             if whitened > self.config.huber_k:
                 sigmas = sigmas * np.sqrt(whitened / self.config.huber_k)
         return gtsam.noiseModel.Diagonal.Sigmas(sigmas)
-
-    def _x_last(self) -> int:
-        return self._x(self._keyframes[-1]) if self._keyframes else -1
 
     def _wall_sigmas(self, distance_m: float) -> np.ndarray:
         c = self.config
@@ -193,7 +189,7 @@ class WallGraph:
         started = time.perf_counter()
         self._isam.update(graph, values)
         updated = time.perf_counter()
-        self._estimate = self._isam.calculateEstimate()  # every variable: back-substitution over the whole tree
+        self._isam.getDelta()  # back-substitution where the update changed something; estimates are read per key
         self.update_ms.append(1000.0 * (updated - started))
         self.estimate_ms.append(1000.0 * (time.perf_counter() - updated))
         self._keyframes.append(k)
@@ -209,9 +205,8 @@ class WallGraph:
         self.journal.append(("tie", (k, j, _frozen_copy(normal_c), d)))
         gtsam = _gtsam()
         graph = gtsam.NonlinearFactorGraph()
-        graph.add(self._wall_factor(k, j, normal_c, d, self._estimate.atPose3(self._x(k))))
+        graph.add(self._wall_factor(k, j, normal_c, d, self._isam.calculateEstimatePose3(self._x(k))))
         self._isam.update(graph, gtsam.Values())
-        self._estimate = self._isam.calculateEstimate()
 
     def _wall_factor(self, k: int, j: int, normal_c: np.ndarray, d: float, pose):
         """OrientedPlane3Factor of keyframe ``k`` seeing wall ``j`` as n . x = d (camera frame), Huber-weighted."""
@@ -220,22 +215,31 @@ class WallGraph:
         return _gtsam().OrientedPlane3Factor(measured, noise, self._x(k), self._w(j))
 
     # -- reading -------------------------------------------------------------------------------
+    def _plane(self, key: int):
+        """The current estimate of one OrientedPlane3: its linearization point moved by its delta.
+
+        What ``calculateEstimate()`` gives for this key, without retracting every
+        variable of the map (which grew linearly: 2.7 ms at 1,000 keyframes).
+        GTSAM's Python binding has no ``calculateEstimate(key)`` for planes.
+        """
+        return self._isam.getLinearizationPoint().atOrientedPlane3(key).retract(self._isam.getDelta().at(key))
+
     def pose(self, k: int) -> np.ndarray:
         """(4, 4) optimized world_from_camera of keyframe ``k``."""
-        return self._estimate.atPose3(self._x(k)).matrix()
+        return self._isam.calculateEstimatePose3(self._x(k)).matrix()
 
     def poses(self) -> dict[int, np.ndarray]:
         return {k: self.pose(k) for k in self._keyframes}
 
     def wall(self, j: int) -> tuple[np.ndarray, float]:
         """World plane of landmark ``j``: unit normal n (3,) and offset o with n . x = o."""
-        plane = self._estimate.atOrientedPlane3(self._w(j))
+        plane = self._plane(self._w(j))
         return plane.normal().point3(), -float(plane.distance())
 
     def floor(self) -> tuple[np.ndarray, float] | None:
         if not self._floor:
             return None
-        plane = self._estimate.atOrientedPlane3(self._f())
+        plane = self._plane(self._f())
         return plane.normal().point3(), -float(plane.distance())
 
     @property

@@ -155,8 +155,8 @@ def main() -> None:
     for name, value in record["median_ms"].items():
         print(f"  {name:14} {value:8.1f} ms median")
     print("  iSAM2 update at 100 / 500 / 1000 keyframes: "
-          + " / ".join(str(v) for v in record["isam2_update_ms_at_keyframes"].values()) + " ms; reading the "
-          "estimate out after it " + " / ".join(str(v) for v in record["estimate_ms_at_keyframes"].values()) + " ms")
+          + " / ".join(str(v) for v in record["isam2_update_ms_at_keyframes"].values()) + " ms; the back-"
+          "substitution after it " + " / ".join(str(v) for v in record["estimate_ms_at_keyframes"].values()) + " ms")
     for n, v in record["rss_mb_at_frames"].items():
         print(f"  memory at {n:>5} frames: {v['mapping']:.0f} MB (mapping), {v['worker']:.0f} MB (parse worker)")
     print(f"  peak memory {record['peak_rss_mb']:.0f} MB (mapping), {record['peak_rss_worker_mb']:.0f} MB (largest child)")

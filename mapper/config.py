@@ -248,6 +248,13 @@ class AssociationConfig:
     the measured height and its link loosened, m (0: off). Only when the measured height is nearer the
     camera's usual height than odometry's is; otherwise the "floor" is a desk top (the real floor out of
     view) and the keyframe's floor measurement is left out."""
+    misread_floor_m: float = 0.2
+    """... but a measured height within this of the usual one is never a desk top (a desk is 0.7 m high; a
+    hand-held camera goes up and down by 0.1-0.2 m): the floor is believed and the keyframe put at it, m.
+    synthetic:2 frames 200-305: the camera lowered by 0.13-0.17 m while odometry stayed high, and a hundred
+    frames of real floor were dropped as desk tops. 0.3 also believed a "floor" 0.23 m off on office_corridor
+    (frame 1032, something low taken for the floor; 25 cm of error); the bound was chosen on those two cases. 0: only floors nearer the usual height than
+    odometry's are believed (the rule before)."""
     max_shift_m: float = 0.8
     """Loop closure: a keyframe may be moved this far to make its walls coincide with landmarks, m (0: off)."""
     inlier_m: float = 0.06

@@ -170,9 +170,12 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                 measured, guessed = observation.camera_height_m, guess[2, 3] - floor_w[1]  # above the floor, m
                 usual = float(np.median(heights))
                 if abs(guessed - measured) > mapper.association.height_slip_m:
-                    if abs(measured - usual) < abs(guessed - usual):
+                    if abs(measured - usual) < abs(guessed - usual) or \
+                            abs(measured - usual) <= mapper.association.misread_floor_m:
                         # A vertical slip (a jolt, a view without depth): the keyframe's own floor places it,
-                        # the link still holds it in the horizontal.
+                        # the link still holds it in the horizontal. Also when odometry is nearer the usual
+                        # height but the measured one is a height a hand-held camera is carried at: the person
+                        # lowered it, and odometry missed that or slipped (only a desk top is far off).
                         loose_vertical = True
                         corrections["lifted"] += 1
                         guess = guess.copy()

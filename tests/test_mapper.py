@@ -846,6 +846,38 @@ def test_a_desk_top_taken_for_the_floor_does_not_drag_the_camera_down(monkeypatc
     assert worst[0.1] < 0.02 and worst[0.0] > 0.05  # without: dragged down 7 cm within two keyframes
 
 
+@pytest.mark.parametrize("misread_floor_m", [0.2, 0.0])
+def test_a_camera_lowered_a_little_is_believed_not_taken_for_a_desk_top(monkeypatch, misread_floor_m):
+    """From frame 8 on every keyframe's floor says the camera is 0.15 m lower than its poses (which stay high):
+    a person lowering the camera, odometry missing it. Within misread_floor_m the floor is believed."""
+    import mapper.keyframe_parsing as keyframe_parsing
+    from mapper.session import map_sequence
+    from tests.conftest import synthetic_source
+
+    parse = keyframe_parsing.parse_keyframe
+
+    def lowered(frame, config, stages=False):
+        observation, *rest = parse(frame, config, stages)
+        if observation is not None and frame.index >= 8:
+            observation = dataclasses.replace(observation, camera_height_m=observation.camera_height_m - 0.15)
+        return (observation, *rest)
+
+    monkeypatch.setattr(keyframe_parsing, "parse_keyframe", lowered)
+    source = synthetic_source("two_rooms.toml", 24, views="tour")
+    config = _height_check_config(0.1)
+    association = dataclasses.replace(config.mapper.association, misread_floor_m=misread_floor_m)
+    config = dataclasses.replace(config, mapper=dataclasses.replace(config.mapper, association=association))
+    result = map_sequence(source, config, "gt", every=2)
+    first = result.world_from_camera[0] @ np.linalg.inv(source.ground_truth_pose(0))
+    drops = [(first @ source.ground_truth_pose(index))[2, 3] - pose[2, 3]
+             for index, pose in zip(result.frame_indices, result.world_from_camera) if index >= 12]
+    if misread_floor_m > 0:
+        assert result.corrections["floor_dropped"] == 0 and result.corrections["lifted"] >= 1
+        assert min(drops) > 0.1  # put at the height its floor measured
+    else:
+        assert result.corrections["floor_dropped"] >= 1 and max(drops) < 0.05  # the old rule: a desk top
+
+
 def test_a_doorway_between_two_landmarks_of_one_wall_separates_rooms():
     """The pieces either side of a door are two landmarks 4 cm apart (one placed after a slip): still a door."""
     from mapper.plan import PlanWall, doorways

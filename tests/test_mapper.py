@@ -820,21 +820,27 @@ def test_floor_behind_a_wall_of_the_plan_counts_where_several_keyframes_saw_it_t
     assert len(once) == 1 and once[0].area_m2 < 24.0 - 2.0  # the 3.3 m^2 behind the cabinet, seen once
 
 
-def test_a_desk_top_taken_for_the_floor_does_not_drag_the_camera_down(monkeypatch):
-    """Keyframes from frame 8 on read a desk top 0.75 m up as their floor (the real floor out of view): left out."""
+def _floors_read_lower_from_frame_8(monkeypatch, metres: float) -> None:
+    """Every keyframe parse from frame 8 on measures the camera ``metres`` lower above its floor."""
     import mapper.keyframe_parsing as keyframe_parsing
-    from mapper.session import map_sequence
-    from tests.conftest import synthetic_source
 
     parse = keyframe_parsing.parse_keyframe
 
-    def on_a_desk(frame, config, stages=False):
+    def lowered(frame, config, stages=False):
         observation, *rest = parse(frame, config, stages)
         if observation is not None and frame.index >= 8:
-            observation = dataclasses.replace(observation, camera_height_m=observation.camera_height_m - 0.75)
+            observation = dataclasses.replace(observation, camera_height_m=observation.camera_height_m - metres)
         return (observation, *rest)
 
-    monkeypatch.setattr(keyframe_parsing, "parse_keyframe", on_a_desk)
+    monkeypatch.setattr(keyframe_parsing, "parse_keyframe", lowered)
+
+
+def test_a_desk_top_taken_for_the_floor_does_not_drag_the_camera_down(monkeypatch):
+    """Keyframes from frame 8 on read a desk top 0.75 m up as their floor (the real floor out of view): left out."""
+    from mapper.session import map_sequence
+    from tests.conftest import synthetic_source
+
+    _floors_read_lower_from_frame_8(monkeypatch, 0.75)
     source = synthetic_source("two_rooms.toml", 24, views="tour")
     worst = {}
     for height_slip_m in (0.1, 0.0):
@@ -850,19 +856,10 @@ def test_a_desk_top_taken_for_the_floor_does_not_drag_the_camera_down(monkeypatc
 def test_a_camera_lowered_a_little_is_believed_not_taken_for_a_desk_top(monkeypatch, misread_floor_m):
     """From frame 8 on every keyframe's floor says the camera is 0.15 m lower than its poses (which stay high):
     a person lowering the camera, odometry missing it. Within misread_floor_m the floor is believed."""
-    import mapper.keyframe_parsing as keyframe_parsing
     from mapper.session import map_sequence
     from tests.conftest import synthetic_source
 
-    parse = keyframe_parsing.parse_keyframe
-
-    def lowered(frame, config, stages=False):
-        observation, *rest = parse(frame, config, stages)
-        if observation is not None and frame.index >= 8:
-            observation = dataclasses.replace(observation, camera_height_m=observation.camera_height_m - 0.15)
-        return (observation, *rest)
-
-    monkeypatch.setattr(keyframe_parsing, "parse_keyframe", lowered)
+    _floors_read_lower_from_frame_8(monkeypatch, 0.15)
     source = synthetic_source("two_rooms.toml", 24, views="tour")
     config = _height_check_config(0.1)
     association = dataclasses.replace(config.mapper.association, misread_floor_m=misread_floor_m)

@@ -1,6 +1,6 @@
 """Mapping accuracy on several synthetic buildings: the graph against odometry alone, and against ground-truth poses.
 
-    python benchmarks/map_accuracy.py [--buildings office_corridor synthetic:2 synthetic:11] [--fps 15]
+    python benchmarks/map_accuracy.py [--buildings office_corridor synthetic:2 synthetic:11 synthetic:3] [--fps 15]
                                       [--cache DIR] [--frames N] [--poses odometry gt]
                                       [--repeat N] [--json PATH]
 
@@ -33,7 +33,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_BUILDINGS = ("office_corridor", "synthetic:2", "synthetic:11")
+DEFAULT_BUILDINGS = ("office_corridor", "synthetic:2", "synthetic:11", "synthetic:3")
+"""The first three were tuned on; synthetic:3 is held out (it exposed 151ac91's blind-view slide)."""
 TARGETS = {"ate_rmse_m": 0.03, "wall_f1": 0.95, "room_mean_iou": 0.9}
 KEYS = ("ate_rmse_m", "wall_precision", "wall_recall", "wall_f1", "room_mean_iou", "room_f1")
 

@@ -75,6 +75,10 @@ class SimulationConfig:
     """Camera speed along a tour, m/s (a slow walk, as when mapping)."""
     look_around_deg_s: float = 45.0
     """Turning rate while looking around at a room's centre, degrees/s."""
+    smooth_s: float = 0.3
+    """A person's motion is smooth: a tour's positions and heading are low-passed over this (Gaussian
+    sigma), s. It rounds the path's corners and ramps every turn up and down (0: the polyline's corners,
+    turned in one frame, and turns that start at full rate)."""
     eye_height_m: float = 1.45
     """Mean camera height above the floor, m."""
     eye_height_jitter_m: float = 0.1

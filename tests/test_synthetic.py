@@ -19,7 +19,7 @@ from mapper.sources.synthetic.noise import apply_sensor_model
 from mapper.sources.synthetic.procedural import procedural_building
 from mapper.sources.synthetic.source import SyntheticSource, parse_synthetic
 from mapper.sources.synthetic.spec import load_building_spec
-from mapper.sources.synthetic.tour import camera_pose, tour_length
+from mapper.sources.synthetic.tour import camera_pose, tour, tour_length
 from mapper.sources.synthetic.writer import write_simulation
 
 SPECS = Path(__file__).resolve().parents[1] / "datasets" / "synthetic"
@@ -227,6 +227,28 @@ def test_tour_cameras_stay_inside_rooms_clear_of_clutter():
     down = rotations[:, :, 1]  # camera y axis in the world
     tilt = np.degrees(np.arccos(np.clip(-down[:, 2], -1, 1)))
     assert tilt.max() < 30.0  # the image's vertical axis stays roughly along gravity
+
+
+@pytest.mark.parametrize("seed", [2, 3])
+def test_tour_moves_as_a_person_does(seed):
+    """Turns ramp up and down and corners are rounded; the camera faces roughly the way it walks."""
+    building = Building(procedural_building(seed))
+    sim = dataclasses.replace(SimulationConfig(), fps=15.0)
+    poses = tour(building, tour_length(building, sim), sim, np.random.default_rng(0))
+    forward = poses[:, :3, 2]
+    yaw = np.unwrap(np.arctan2(forward[:, 1], forward[:, 0]))
+    rate_deg_s = np.degrees(np.diff(yaw)) * sim.fps
+    assert np.abs(rate_deg_s).max() < 150.0
+    assert np.abs(np.diff(rate_deg_s)).max() * sim.fps < 400.0  # deg/s^2: no turn starts at full rate
+    velocity = np.diff(poses[:, :2, 3], axis=0) * sim.fps
+    assert (np.linalg.norm(np.diff(velocity, axis=0), axis=1) * sim.fps).max() < 1.5  # m/s^2: no sharp corners
+    walking = np.linalg.norm(velocity, axis=1) > 0.1
+    crab = np.degrees(np.abs((np.arctan2(velocity[:, 1], velocity[:, 0]) - yaw[1:] + np.pi) % (2 * np.pi) - np.pi))
+    assert np.percentile(crab[walking], 99) < 30.0
+    assert walking.mean() > 0.3
+    unsmoothed = tour(building, 600, dataclasses.replace(sim, smooth_s=0.0), np.random.default_rng(0))
+    assert np.degrees(np.abs(np.diff(np.unwrap(np.arctan2(unsmoothed[:, 1, 2], unsmoothed[:, 0, 2]))))).max() \
+        * sim.fps > 400.0  # the raw polyline turns its corners in one frame
 
 
 def test_bad_specs_are_one_clear_error(tmp_path):

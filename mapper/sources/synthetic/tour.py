@@ -151,8 +151,20 @@ def _waypoints(building: Building) -> list[tuple[np.ndarray, bool]]:
     return waypoints
 
 
+TURN_DEG_S = 90.0
+"""Turning rate when turning on the spot to face the way on, degrees/s."""
+TURN_ON_SPOT_DEG = 100.0
+"""A change of direction larger than this is turned on the spot before walking on (smaller ones: while
+walking, round the corner), degrees."""
+
+
 def _walk(waypoints, sim: SimulationConfig, yaw: float) -> tuple[list[np.ndarray], list[float]]:
-    """Positions and headings, one per frame, along ``waypoints``."""
+    """Positions and headings, one per frame, along ``waypoints`` (the polyline: :func:`tour` smooths it).
+
+    The walker faces the way it goes: it turns on the spot first when the
+    next leg lies more than ``TURN_ON_SPOT_DEG`` off its heading, and
+    otherwise takes the corner walking.
+    """
     dt = 1.0 / sim.fps
     step = sim.walk_speed_m_s * dt
     turn_rate = math.radians(sim.look_around_deg_s)
@@ -161,12 +173,18 @@ def _walk(waypoints, sim: SimulationConfig, yaw: float) -> tuple[list[np.ndarray
     for target, look_around in waypoints:
         delta = target - position
         distance = float(np.linalg.norm(delta))
-        heading = math.atan2(delta[1], delta[0]) if distance > 1e-6 else yaw
-        for _ in range(int(distance / step)):
-            position = position + delta * (step / distance)
-            yaw = _approach(yaw, heading, math.radians(90.0) * dt)
-            positions.append(position.copy())
-            yaws.append(yaw)
+        if distance >= step:
+            heading = yaw + _wrap(math.atan2(delta[1], delta[0]) - yaw)  # unwrapped: no spurious full turn
+            if abs(heading - yaw) > math.radians(TURN_ON_SPOT_DEG):
+                while abs(heading - yaw) > 1e-9:
+                    yaw = _approach(yaw, heading, math.radians(TURN_DEG_S) * dt)
+                    positions.append(position.copy())
+                    yaws.append(yaw)
+            yaw = heading
+            for _ in range(int(distance / step)):
+                position = position + delta * (step / distance)
+                positions.append(position.copy())
+                yaws.append(yaw)
         position = target.copy()
         if look_around:
             for _ in range(int(2 * math.pi / (turn_rate * dt))):
@@ -174,6 +192,19 @@ def _walk(waypoints, sim: SimulationConfig, yaw: float) -> tuple[list[np.ndarray
                 positions.append(position.copy())
                 yaws.append(yaw)
     return positions, yaws
+
+
+def _smooth(values: np.ndarray, sigma_frames: float) -> np.ndarray:
+    """``values`` (N, ...) low-passed along axis 0 by a Gaussian of ``sigma_frames``, ends held."""
+    if sigma_frames <= 0 or len(values) < 2:
+        return values
+    radius = int(math.ceil(3 * sigma_frames))
+    kernel = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma_frames) ** 2)
+    kernel /= kernel.sum()
+    padded = np.concatenate([np.repeat(values[:1], radius, axis=0), values, np.repeat(values[-1:], radius, axis=0)])
+    flat = padded.reshape(len(padded), -1)
+    out = np.stack([np.convolve(flat[:, c], kernel, mode="valid") for c in range(flat.shape[1])], axis=1)
+    return out.reshape(values.shape)
 
 
 def tour_length(building: Building, sim: SimulationConfig) -> int:
@@ -186,7 +217,9 @@ def tour(building: Building, count: int, sim: SimulationConfig, rng: np.random.G
 
     In each room the walker goes to its centre and turns around once; between
     rooms it passes each opening straight, 0.8 m before and after. Past the
-    end of one pass it walks the same way back, and so on.
+    end of one pass it walks the same way back, and so on. Positions and
+    heading are low-passed over ``sim.smooth_s`` (corners rounded, turns
+    ramped: peak 110 deg/s, 220 deg/s^2, 0.9 m/s^2 at the defaults).
 
     Returns
     -------
@@ -204,6 +237,9 @@ def tour(building: Building, count: int, sim: SimulationConfig, rng: np.random.G
         yaw = yaws[-1]
         waypoints = waypoints[::-1]
     dt = 1.0 / sim.fps
+    # Nobody walks a polyline: corners are rounded and every turn ramps up and down (no instant 6 deg/frame).
+    positions = _smooth(np.array(positions[:count]), sim.smooth_s * sim.fps)
+    yaws = _smooth(np.array(yaws[:count]), sim.smooth_s * sim.fps)
     phase = rng.uniform(0, 2 * math.pi, 3)
     poses = []
     lo, hi = sim.pitch_deg
@@ -216,6 +252,10 @@ def tour(building: Building, count: int, sim: SimulationConfig, rng: np.random.G
     return np.array(poses)
 
 
+def _wrap(angle: float) -> float:
+    """``angle`` in [-pi, pi)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
 def _approach(angle: float, target: float, max_step: float) -> float:
-    difference = (target - angle + math.pi) % (2 * math.pi) - math.pi
-    return angle + float(np.clip(difference, -max_step, max_step))
+    return angle + float(np.clip(_wrap(target - angle), -max_step, max_step))

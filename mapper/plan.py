@@ -18,7 +18,9 @@ n the unit 2D normal pointing into the space it was seen from.
    walled on three sides of its bounding box at least (not a corner's
    floor), is a room, its outline a polygon, its ceiling the median ceiling
    height seen from inside it (the building's median where fewer than
-   ``min_ceiling_readings`` keyframes in it saw the ceiling).
+   ``min_ceiling_readings`` keyframes in it saw the ceiling). A reading below
+   the tallest wall around the room is not its ceiling (a window's or a
+   door's head seen from below) and is left out.
 """
 
 from __future__ import annotations
@@ -518,6 +520,11 @@ def doorways(walls: list[PlanWall], max_width_m: float, across_m: float = 0.35) 
     return gaps
 
 
+CEILING_MARGIN_M = 0.05
+"""A ceiling reading this far below the tallest wall around its room still counts (the walls' tops are
+measured, with noise), m."""
+
+
 def _walled_sides(outline_px: np.ndarray, near_wall: np.ndarray, share: float, min_side_px: int,
                   margin_px: int = 2) -> int:
     """How many sides of a room's bounding box walls run along, for ``share`` of the side's outline cells.
@@ -580,6 +587,13 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
     for first, second in doorways(walls, config.door_width_m[1]):
         a, b = to_px(first), to_px(second)
         cv2.line(barrier, tuple(int(v) for v in a), tuple(int(v) for v in b), 1, 2)
+    # The tallest wall reaching each cell (walls drawn lowest first): a room's ceiling is at least that high.
+    wall_tops = np.zeros(free.shape, np.float32)
+    for wall in sorted(walls, key=lambda w: w.z_range[1]):
+        for segment in wall.segments:
+            a, b = to_px(np.array(segment[:2])), to_px(np.array(segment[2:]))
+            cv2.line(wall_tops, tuple(int(v) for v in a), tuple(int(v) for v in b), float(wall.z_range[1]), 2)
+    wall_tops = cv2.dilate(wall_tops, np.ones((5, 5), np.uint8))
     open_floor = (free > 0) & (barrier == 0)
     count, labels = cv2.connectedComponents(open_floor.astype(np.uint8), connectivity=4)
     min_cells = config.min_room_area_m2 / cell**2
@@ -608,9 +622,11 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
         if area < 0:
             polygon, area = polygon[::-1], -area
         heights = []
+        lowest = float(wall_tops[outline[:, 1], outline[:, 0]].max()) - CEILING_MARGIN_M
         for xy, height in cameras_w:
             px = to_px(xy)
-            if height is not None and 0 <= px[1] < mask.shape[0] and 0 <= px[0] < mask.shape[1] and mask[px[1], px[0]]:
+            if height is not None and 0 <= px[1] < mask.shape[0] and 0 <= px[0] < mask.shape[1] and mask[px[1], px[0]] \
+                    and height >= lowest:
                 heights.append(height)
         if len(heights) < config.min_ceiling_readings:
             # Few keyframes saw this room's ceiling, and a door's lintel seen from below is a ceiling to the

@@ -527,7 +527,25 @@ def test_a_room_whose_ceiling_few_keyframes_saw_takes_the_buildings():
     plan = build_plan(walls, [fan], cameras, AssociationConfig(), PlanConfig())
     assert len(plan.rooms) == 1 and plan.rooms[0].ceiling_height == 2.65
     trusting = build_plan(walls, [fan], cameras, AssociationConfig(), PlanConfig(min_ceiling_readings=1))
+    assert trusting.rooms[0].ceiling_height == 2.65  # 2.12 is lower than the room's walls reach: no ceiling
+    low_walls = [dataclasses.replace(w, top_m=2.0) for w in walls]
+    trusting = build_plan(low_walls, [fan], cameras, AssociationConfig(), PlanConfig(min_ceiling_readings=1))
     assert trusting.rooms[0].ceiling_height == 2.12
+
+
+def test_a_window_head_seen_from_below_is_not_the_rooms_ceiling():
+    def evidence(j, axis, sign, coordinate, stretches):
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.4)
+
+    walls = [evidence(0, 0, 1.0, 0.0, [[0.0, 4.0]]), evidence(1, 0, -1.0, 6.0, [[0.0, 4.0]]),
+             evidence(2, 1, 1.0, 0.0, [[0.0, 6.0]]), evidence(3, 1, -1.0, 4.0, [[0.0, 6.0]])]
+    fan = np.array([[0.0, 0.0], [6.0, 0.0], [6.0, 4.0], [0.0, 4.0]])
+    # Three keyframes at the room's centre took a window's head (2.1 m) for the ceiling; the walls reach 2.4 m.
+    cameras = [(np.array([3.0, 2.0]), 2.1)] * 3 + [(np.array([20.0, 20.0 + k]), 2.7) for k in range(5)]
+    plan = build_plan(walls, [fan], cameras, AssociationConfig(), PlanConfig())
+    assert len(plan.rooms) == 1 and plan.rooms[0].ceiling_height == 2.7
+    cameras += [(np.array([3.5, 2.0]), 2.71), (np.array([2.5, 2.0]), 2.69), (np.array([3.0, 1.0]), 2.7)]
+    assert build_plan(walls, [fan], cameras, AssociationConfig(), PlanConfig()).rooms[0].ceiling_height == 2.7
 
 
 def test_furniture_standing_free_of_the_walls_is_dropped_but_a_reveal_stays():

@@ -65,3 +65,13 @@ def test_backproject_round_trips_through_the_camera_matrix():
 
 def test_horizontal_fov_of_a_kinect():
     assert np.degrees(K.horizontal_fov_rad) == pytest.approx(62.7, abs=0.2)
+
+
+def test_the_package_offers_parse_frame_as_the_issue_names_it():
+    import frame_parser
+    from frame_parser import pipeline
+
+    assert frame_parser.parse_frame is pipeline.parse_frame and frame_parser.FrameParse is pipeline.FrameParse
+    assert "parse_frame" in frame_parser.__all__
+    with pytest.raises(AttributeError):
+        frame_parser.no_such_stage

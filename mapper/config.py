@@ -259,6 +259,11 @@ class AssociationConfig:
     frames of real floor were dropped as desk tops. 0.3 also believed a "floor" 0.23 m off on office_corridor
     (frame 1032, something low taken for the floor; 25 cm of error); the bound was chosen on those two cases. 0: only floors nearer the usual height than
     odometry's are believed (the rule before)."""
+    misfit_tilt_deg: float = 5.0
+    """A keyframe whose floor is off the usual height by more than ``misread_floor_m`` *and* tilted this far
+    from the gravity odometry carries is a misfit (a sliver of floor under a blank wall, fitted 17 degrees
+    off on synthetic:2's frame 176): its whole parse is left out, walls too, since the parser built them on
+    that floor. A desk top is level and keeps its walls, degrees (0: off)."""
     max_shift_m: float = 0.8
     """Loop closure: a keyframe may be moved this far to make its walls coincide with landmarks, m (0: off)."""
     inlier_m: float = 0.06

@@ -64,7 +64,8 @@ class MapResult:
     timings_ms: dict = field(default_factory=dict)
     corrections: dict = field(default_factory=dict)
     """Keyframes the walls turned back after an odometry slip ('turned'), put back at the height their own
-    floor measured ('lifted'), whose floor was a desk top and was left out ('floor_dropped') and moved onto
+    floor measured ('lifted'), whose floor was a desk top and was left out ('floor_dropped'), whose parse
+    stood on a misfit floor and was left out whole ('misfit') and moved onto
     known walls ('moved'); landmarks merged into an older one they converged onto ('merged')."""
 
 
@@ -109,7 +110,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     failures: list[tuple[int, str]] = []
     graph_odom: dict[int, np.ndarray] = {}
     heights: list[float] = []  # camera heights above the floor measured so far
-    corrections = {"turned": 0, "lifted": 0, "floor_dropped": 0, "moved": 0, "merged": 0}
+    corrections = {"turned": 0, "lifted": 0, "floor_dropped": 0, "misfit": 0, "moved": 0, "merged": 0}
     held: dict = {}  # keyframe -> its frame, until parsed (only for a recorder)
     submitted = 0  # keyframes sent to the parser
     fingerprint, start = None, 0  # start: the first frame index read (after a checkpoint's last frame)
@@ -158,6 +159,17 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         between = None if previous is None else np.linalg.inv(graph_odom[previous]) @ key_odom
         guess = world_from_odom @ key_odom if previous is None else graph.pose(previous) @ between
         walls, misread_floor, loose_vertical = [], False, False
+        if observation is not None and previous is not None and heights and mapper.association.misfit_tilt_deg > 0:
+            up_c = guess[:3, :3].T @ np.array([0.0, 0.0, 1.0])
+            tilt_deg = float(np.degrees(np.arccos(np.clip(observation.floor_normal_c @ up_c, -1.0, 1.0))))
+            if tilt_deg > mapper.association.misfit_tilt_deg and \
+                    abs(observation.camera_height_m - float(np.median(heights))) > mapper.association.misread_floor_m:
+                # A floor at an odd height and tilted off the gravity odometry carries: a misfit (a sliver of
+                # floor under a blank wall), and every wall the parser built on it is tilted with it.
+                failures.append((k, f"floor misfit: tilted {tilt_deg:.0f} deg from the tracked gravity, "
+                                    f"{observation.camera_height_m:.2f} m below the camera; parse left out"))
+                corrections["misfit"] += 1
+                observation = None
         if observation is not None and previous is not None and mapper.association.manhattan_snap:
             snapped = manhattan_snap(guess, observation.floor_normal_c, observation.walls)
             if motion_since(np.linalg.inv(guess) @ snapped)[1] > mapper.association.slip_deg:

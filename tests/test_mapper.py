@@ -893,6 +893,45 @@ def test_a_camera_lowered_a_little_is_believed_not_taken_for_a_desk_top(monkeypa
         assert result.corrections["floor_dropped"] >= 1 and max(drops) < 0.05  # the old rule: a desk top
 
 
+@pytest.mark.parametrize("misfit_tilt_deg", [5.0, 0.0])
+def test_a_parse_on_a_tilted_sliver_of_floor_is_left_out_walls_and_all(monkeypatch, misfit_tilt_deg):
+    """Frames 8-13 parse as on a sliver of floor fitted 17 degrees off: the floor, and every wall built on
+    it, tilted, the camera 0.7 m 'higher' (synthetic:2's frame 176). Left out, the track keeps its tilt."""
+    import mapper.keyframe_parsing as keyframe_parsing
+    from mapper.session import map_sequence
+    from tests.conftest import synthetic_source
+
+    parse = keyframe_parsing.parse_keyframe
+    c, s = np.cos(np.radians(17.0)), np.sin(np.radians(17.0))
+    tilt = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])  # about the camera's x axis
+
+    def misfit(frame, config, stages=False):
+        observation, *rest = parse(frame, config, stages)
+        if observation is not None and 8 <= frame.index <= 13:
+            walls = tuple(dataclasses.replace(w, normal_c=tilt @ w.normal_c, extent_c=w.extent_c @ tilt.T,
+                                              through_c=w.through_c @ tilt.T, measured_c=w.measured_c @ tilt.T)
+                          for w in observation.walls)
+            observation = dataclasses.replace(observation, floor_normal_c=tilt @ observation.floor_normal_c,
+                                              camera_height_m=observation.camera_height_m + 0.7, walls=walls)
+        return (observation, *rest)
+
+    monkeypatch.setattr(keyframe_parsing, "parse_keyframe", misfit)
+    source = synthetic_source("two_rooms.toml", 24, views="tour")
+    config = _height_check_config(0.1)
+    association = dataclasses.replace(config.mapper.association, misfit_tilt_deg=misfit_tilt_deg)
+    config = dataclasses.replace(config, mapper=dataclasses.replace(config.mapper, association=association))
+    result = map_sequence(source, config, "odometry", every=2)
+    first = result.world_from_camera[0] @ np.linalg.inv(source.ground_truth_pose(0))
+    tilts = [np.degrees(np.arccos(np.clip(((first @ source.ground_truth_pose(i))[:3, 2] @ pose[:3, 2]), -1, 1)))
+             for i, pose in zip(result.frame_indices, result.world_from_camera)]
+    if misfit_tilt_deg > 0:
+        assert result.corrections["misfit"] >= 1
+        assert any(reason.startswith("floor misfit") for _, reason in result.parse_failures)
+        assert max(tilts) < 2.0  # 0.2 deg; without the check 16.8
+    else:
+        assert result.corrections["misfit"] == 0 and max(tilts) > 5.0  # the tilted walls turned the track
+
+
 def test_a_doorway_between_two_landmarks_of_one_wall_separates_rooms():
     """The pieces either side of a door are two landmarks 4 cm apart (one placed after a slip): still a door."""
     from mapper.plan import PlanWall, doorways

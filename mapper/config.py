@@ -234,8 +234,11 @@ class AssociationConfig:
 
     axis_tolerance_deg: float = 20.0
     """An observed wall whose world normal is farther than this from every Manhattan axis is dropped, deg."""
-    offset_gate_m: float = 0.3
-    """Largest offset difference between an observation and its landmark, m."""
+    offset_gate_m: float = 0.15
+    """Largest offset difference between an observation and its landmark, m. Parallel faces 0.2-0.3 m
+    apart that meet end to end (a door's reveal and the room wall beside it, a cabinet's front and the
+    wall behind) were one landmark at 0.3, and its plane sat between them (synthetic:3's office_s1/s2
+    wall 6 cm off); drift past the gate is the relocalization's job (``max_shift_m``)."""
     gap_gate_m: float = 1.5
     """Largest gap along the wall between an observation's extent and its landmark's, m."""
     merge_offset_m: float = 0.1

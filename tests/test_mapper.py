@@ -197,8 +197,10 @@ def test_map_and_eval_end_to_end(tmp_path):
     assert scored.returncode == 0, scored.stderr
     scores = json.loads((tmp_path / "e.json").read_text())["graph"]
     assert scores["ate_rmse_m"] < 0.02  # ground-truth poses: the graph barely moves them
-    # Floors near what this 3 s look-around reaches (precision 0.95, recall 0.82, one room at IoU 0.55):
-    assert scores["wall_precision"] > 0.85 and scores["wall_recall"] > 0.7 and scores["room_f1"] == 1.0
+    # Floors near what this 3 s look-around reaches (135 degrees of it: precision 1.00, recall 0.81, and one
+    # room at IoU 0.49, its third wall barely in view; the tours before 85ab6d5 gave 0.95 / 0.82 / 0.55):
+    assert scores["wall_precision"] > 0.9 and scores["wall_recall"] > 0.75
+    assert scores["rooms_predicted"] >= 1 and scores["room_mean_iou"] > 0.4
 
 
 def test_map_errors_are_one_line(tmp_path):
@@ -859,7 +861,7 @@ def test_a_desk_top_taken_for_the_floor_does_not_drag_the_camera_down(monkeypatc
     from tests.conftest import synthetic_source
 
     _floors_read_lower_from_frame_8(monkeypatch, 0.75)
-    source = synthetic_source("two_rooms.toml", 24, views="tour")
+    source = synthetic_source("two_rooms.toml", 36, views="tour")  # keyframes 12, 22 (no floor in view), 30
     worst = {}
     for height_slip_m in (0.1, 0.0):
         result = map_sequence(source, _height_check_config(height_slip_m), "gt", every=2)
@@ -867,7 +869,7 @@ def test_a_desk_top_taken_for_the_floor_does_not_drag_the_camera_down(monkeypatc
         worst[height_slip_m] = max(abs((first @ source.ground_truth_pose(index))[2, 3] - pose[2, 3])
                                    for index, pose in zip(result.frame_indices, result.world_from_camera))
         assert (result.corrections["floor_dropped"] >= 2) == (height_slip_m > 0)
-    assert worst[0.1] < 0.02 and worst[0.0] > 0.05  # without: dragged down 7 cm within two keyframes
+    assert worst[0.1] < 0.02 and worst[0.0] > 0.05  # without: dragged down 10 cm within two keyframes
 
 
 @pytest.mark.parametrize("misread_floor_m", [0.2, 0.0])

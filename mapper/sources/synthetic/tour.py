@@ -238,8 +238,9 @@ def tour(building: Building, count: int, sim: SimulationConfig, rng: np.random.G
         waypoints = waypoints[::-1]
     dt = 1.0 / sim.fps
     # Nobody walks a polyline: corners are rounded and every turn ramps up and down (no instant 6 deg/frame).
-    positions = _smooth(np.array(positions[:count]), sim.smooth_s * sim.fps)
-    yaws = _smooth(np.array(yaws[:count]), sim.smooth_s * sim.fps)
+    # Smoothed before the cut at ``count``: a shorter tour is the start of a longer one, frame for frame.
+    positions = _smooth(np.array(positions), sim.smooth_s * sim.fps)[:count]
+    yaws = _smooth(np.array(yaws), sim.smooth_s * sim.fps)[:count]
     phase = rng.uniform(0, 2 * math.pi, 3)
     poses = []
     lo, hi = sim.pitch_deg

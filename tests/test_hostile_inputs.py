@@ -29,7 +29,7 @@ import pytest
 SPECS = Path(__file__).resolve().parents[1] / "datasets" / "synthetic"
 W, H = 160, 120
 SMALL_CAMERA = {"width": W, "height": H, "fx": 131.25, "fy": 131.25, "cx": 79.5, "cy": 59.5}
-FRAMES = 16
+FRAMES = 32
 MAPPED = "mapped"  # the clean recording's map, a folder inside it (the TUM reader ignores it)
 PARSED = "parsed"  # ... and its first two frames parsed
 MIDDLE = 7  # the frame a per-frame corruption hits

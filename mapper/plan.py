@@ -20,7 +20,8 @@ n the unit 2D normal pointing into the space it was seen from.
    height seen from inside it (the building's median where fewer than
    ``min_ceiling_readings`` keyframes in it saw the ceiling). A reading below
    the tallest wall around the room is not its ceiling (a window's or a
-   door's head seen from below) and is left out.
+   door's head seen from below) and is left out; with no reading left in the
+   building either, the room's tallest wall stands for its ceiling.
 """
 
 from __future__ import annotations
@@ -588,7 +589,7 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
         a, b = to_px(first), to_px(second)
         cv2.line(barrier, tuple(int(v) for v in a), tuple(int(v) for v in b), 1, 2)
     # The tallest wall reaching each cell (walls drawn lowest first): a room's ceiling is at least that high.
-    wall_tops = np.zeros(free.shape, np.float32)
+    wall_tops = np.zeros(free.shape, np.float64)
     for wall in sorted(walls, key=lambda w: w.z_range[1]):
         for segment in wall.segments:
             a, b = to_px(np.array(segment[:2])), to_px(np.array(segment[2:]))
@@ -598,7 +599,9 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
     count, labels = cv2.connectedComponents(open_floor.astype(np.uint8), connectivity=4)
     min_cells = config.min_room_area_m2 / cell**2
     rooms = []
-    building_heights = [height for _, height in cameras_w if height is not None]
+    tallest_wall = max((float(w.z_range[1]) for w in walls), default=0.0)
+    building_heights = [height for _, height in cameras_w
+                        if height is not None and height >= tallest_wall - CEILING_MARGIN_M]
     for label in range(1, count):
         mask = labels == label
         if mask.sum() < min_cells:
@@ -630,8 +633,10 @@ def _rooms(walls: list[PlanWall], fans_w: list[np.ndarray],
                 heights.append(height)
         if len(heights) < config.min_ceiling_readings:
             # Few keyframes saw this room's ceiling, and a door's lintel seen from below is a ceiling to the
-            # parser (2.12 m in a 2.65 m building): the building's readings decide instead.
-            heights = building_heights
+            # parser (2.12 m in a 2.65 m building): the building's readings decide instead, and where none
+            # reaches its tallest wall either (a high ceiling, 2.95 m, shows only from 4.2 m away at eye
+            # height), the room's tallest wall is the best bound there is.
+            heights = building_heights or ([lowest + CEILING_MARGIN_M] if lowest > 0 else [])
         rooms.append(PlanRoom(len(rooms), tuple((float(x), float(y)) for x, y in polygon), area,
                               float(np.median(heights)) if heights else None))
     return rooms

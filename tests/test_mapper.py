@@ -548,6 +548,10 @@ def test_a_window_head_seen_from_below_is_not_the_rooms_ceiling():
     assert len(plan.rooms) == 1 and plan.rooms[0].ceiling_height == 2.7
     cameras += [(np.array([3.5, 2.0]), 2.71), (np.array([2.5, 2.0]), 2.69), (np.array([3.0, 1.0]), 2.7)]
     assert build_plan(walls, [fan], cameras, AssociationConfig(), PlanConfig()).rooms[0].ceiling_height == 2.7
+    # Every reading in the building a door's head (a 2.95 m ceiling is out of view from eye height):
+    # the room's tallest wall, not the door heads' 2.05 m.
+    heads = [(np.array([3.0, 2.0]), 2.05)] * 3 + [(np.array([20.0, 20.0 + k]), 2.05) for k in range(5)]
+    assert build_plan(walls, [fan], heads, AssociationConfig(), PlanConfig()).rooms[0].ceiling_height == 2.4
 
 
 def test_furniture_standing_free_of_the_walls_is_dropped_but_a_reveal_stays():

@@ -517,31 +517,31 @@ def test_a_wall_end_snaps_to_the_nearest_perpendicular_wall():
     assert wall[2][0][0] == 0.0  # onto the corner, not onto the cabinet
 
 
-def test_a_room_whose_ceiling_few_keyframes_saw_takes_the_buildings():
+def _walled_room(top_m: float) -> tuple[list, np.ndarray]:
+    """The four walls (measured up to ``top_m``) of a 6 x 4 m room and the floor a keyframe saw in it."""
     def evidence(j, axis, sign, coordinate, stretches):
-        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5)
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), top_m)
 
     walls = [evidence(0, 0, 1.0, 0.0, [[0.0, 4.0]]), evidence(1, 0, -1.0, 6.0, [[0.0, 4.0]]),
              evidence(2, 1, 1.0, 0.0, [[0.0, 6.0]]), evidence(3, 1, -1.0, 4.0, [[0.0, 6.0]])]
-    fan = np.array([[0.0, 0.0], [6.0, 0.0], [6.0, 4.0], [0.0, 4.0]])
+    return walls, np.array([[0.0, 0.0], [6.0, 0.0], [6.0, 4.0], [0.0, 4.0]])
+
+
+def test_a_room_whose_ceiling_few_keyframes_saw_takes_the_buildings():
+    walls, fan = _walled_room(2.5)
     # Inside the room one keyframe under the door saw its lintel (2.12 m); elsewhere three saw the 2.65 m ceiling.
     cameras = [(np.array([3.0, 2.0]), 2.12)] + [(np.array([20.0, 20.0 + k]), 2.65) for k in range(3)]
     plan = build_plan(walls, [fan], cameras, AssociationConfig(), PlanConfig())
     assert len(plan.rooms) == 1 and plan.rooms[0].ceiling_height == 2.65
     trusting = build_plan(walls, [fan], cameras, AssociationConfig(), PlanConfig(min_ceiling_readings=1))
     assert trusting.rooms[0].ceiling_height == 2.65  # 2.12 is lower than the room's walls reach: no ceiling
-    low_walls = [dataclasses.replace(w, top_m=2.0) for w in walls]
+    low_walls, _ = _walled_room(2.0)
     trusting = build_plan(low_walls, [fan], cameras, AssociationConfig(), PlanConfig(min_ceiling_readings=1))
     assert trusting.rooms[0].ceiling_height == 2.12
 
 
 def test_a_window_head_seen_from_below_is_not_the_rooms_ceiling():
-    def evidence(j, axis, sign, coordinate, stretches):
-        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.4)
-
-    walls = [evidence(0, 0, 1.0, 0.0, [[0.0, 4.0]]), evidence(1, 0, -1.0, 6.0, [[0.0, 4.0]]),
-             evidence(2, 1, 1.0, 0.0, [[0.0, 6.0]]), evidence(3, 1, -1.0, 4.0, [[0.0, 6.0]])]
-    fan = np.array([[0.0, 0.0], [6.0, 0.0], [6.0, 4.0], [0.0, 4.0]])
+    walls, fan = _walled_room(2.4)
     # Three keyframes at the room's centre took a window's head (2.1 m) for the ceiling; the walls reach 2.4 m.
     cameras = [(np.array([3.0, 2.0]), 2.1)] * 3 + [(np.array([20.0, 20.0 + k]), 2.7) for k in range(5)]
     plan = build_plan(walls, [fan], cameras, AssociationConfig(), PlanConfig())
@@ -788,13 +788,14 @@ def test_floor_seen_through_a_wall_does_not_join_the_room():
     assert abs(plan.rooms[0].area_m2 - 26.0) < 1.5
 
 
-def _height_check_config(height_slip_m: float):
-    """Default config, parsing in-process, ground-truth links as loose as odometry's, the given height check."""
+def _height_check_config(height_slip_m: float, **association_changes):
+    """Default config, parsing in-process, ground-truth links as loose as odometry's, the given height check
+    (and any other ``mapper.association`` settings given)."""
     from mapper.config import Config
 
     base = Config()
     graph = dataclasses.replace(base.mapper.graph, gt_link_factor=1.0)
-    association = dataclasses.replace(base.mapper.association, height_slip_m=height_slip_m)
+    association = dataclasses.replace(base.mapper.association, height_slip_m=height_slip_m, **association_changes)
     return dataclasses.replace(base, mapper=dataclasses.replace(base.mapper, parse_workers=0, graph=graph,
                                                                 association=association))
 
@@ -885,10 +886,7 @@ def test_a_camera_lowered_a_little_is_believed_not_taken_for_a_desk_top(monkeypa
 
     _floors_read_lower_from_frame_8(monkeypatch, 0.15)
     source = synthetic_source("two_rooms.toml", 24, views="tour")
-    config = _height_check_config(0.1)
-    association = dataclasses.replace(config.mapper.association, misread_floor_m=misread_floor_m)
-    config = dataclasses.replace(config, mapper=dataclasses.replace(config.mapper, association=association))
-    result = map_sequence(source, config, "gt", every=2)
+    result = map_sequence(source, _height_check_config(0.1, misread_floor_m=misread_floor_m), "gt", every=2)
     first = result.world_from_camera[0] @ np.linalg.inv(source.ground_truth_pose(0))
     drops = [(first @ source.ground_truth_pose(index))[2, 3] - pose[2, 3]
              for index, pose in zip(result.frame_indices, result.world_from_camera) if index >= 12]
@@ -923,10 +921,7 @@ def test_a_parse_on_a_tilted_sliver_of_floor_is_left_out_walls_and_all(monkeypat
 
     monkeypatch.setattr(keyframe_parsing, "parse_keyframe", misfit)
     source = synthetic_source("two_rooms.toml", 24, views="tour")
-    config = _height_check_config(0.1)
-    association = dataclasses.replace(config.mapper.association, misfit_tilt_deg=misfit_tilt_deg)
-    config = dataclasses.replace(config, mapper=dataclasses.replace(config.mapper, association=association))
-    result = map_sequence(source, config, "odometry", every=2)
+    result = map_sequence(source, _height_check_config(0.1, misfit_tilt_deg=misfit_tilt_deg), "odometry", every=2)
     first = result.world_from_camera[0] @ np.linalg.inv(source.ground_truth_pose(0))
     tilts = [np.degrees(np.arccos(np.clip(((first @ source.ground_truth_pose(i))[:3, 2] @ pose[:3, 2]), -1, 1)))
              for i, pose in zip(result.frame_indices, result.world_from_camera)]

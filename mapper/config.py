@@ -149,10 +149,14 @@ class OdometryConfig:
     """... the prediction is the last *trusted* step when the last step was a surprise (it departed from its own
     prediction and no second opinion brought it back): a weakly seen view that slid 8 cm in one frame was
     otherwise carried on, blind frame after blind frame (synthetic:3, frames 2056-2067). False: the last step."""
-    blind_damping: float = 0.9
+    blind_damping: float = 0.97
     """... the prediction's translation shrunk by this factor each such frame (a camera that stops in front
-    of a blank wall must not be carried on; 1: constant velocity). 0.8 lost a fifth of every step of a
-    turn walked past a blank wall; a factor per frame, so at 30 Hz the prediction fades twice as fast."""
+    of a blank wall must not be carried on far: at 0.97 it is carried at most 33 steps' worth, about 1 m at
+    a walk and 15 Hz; 1: constant velocity, unbounded). A factor per frame, so at 30 Hz the prediction
+    fades twice as fast. On the smoothed tours (85ab6d5), ATE of five buildings at 0.9 / 0.97 / 1.0:
+    office_corridor 1.9 / 2.1 / 2.3 cm, synthetic:2 2.7 / 1.8 / 1.4, synthetic:11 2.2 / 2.1 / 2.4,
+    synthetic:3 2.3 / 2.2 / 2.3, synthetic:7 8.0 / 6.5 / 4.1 (a 23-frame walk facing a blank wall that
+    0.9 lost 37 cm of). The old tours' sudden turns wanted 0.9 (1 gave 36 and 53 cm there)."""
     max_accel_m_s2: float = 5.0
     """A step that departs from the constant-velocity prediction by more than this acceleration (or the
     next) is re-aligned with the other method and the answer nearer the prediction kept, m/s^2 (0: off)."""

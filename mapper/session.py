@@ -159,11 +159,12 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         between = None if previous is None else np.linalg.inv(graph_odom[previous]) @ key_odom
         guess = world_from_odom @ key_odom if previous is None else graph.pose(previous) @ between
         walls, misread_floor, loose_vertical = [], False, False
+        usual = float(np.median(heights)) if heights else None  # the camera's usual height above the floor, m
         if observation is not None and previous is not None and heights and mapper.association.misfit_tilt_deg > 0:
             up_c = guess[:3, :3].T @ np.array([0.0, 0.0, 1.0])
             tilt_deg = float(np.degrees(np.arccos(np.clip(observation.floor_normal_c @ up_c, -1.0, 1.0))))
             if tilt_deg > mapper.association.misfit_tilt_deg and \
-                    abs(observation.camera_height_m - float(np.median(heights))) > mapper.association.misread_floor_m:
+                    abs(observation.camera_height_m - usual) > mapper.association.misread_floor_m:
                 # A floor at an odd height and tilted off the gravity odometry carries: a misfit (a sliver of
                 # floor under a blank wall), and every wall the parser built on it is tilted with it.
                 failures.append((k, f"floor misfit: tilted {tilt_deg:.0f} deg from the tracked gravity, "
@@ -180,7 +181,6 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
             floor_w = graph.floor()
             if floor_w is not None and heights and mapper.association.height_slip_m > 0:
                 measured, guessed = observation.camera_height_m, guess[2, 3] - floor_w[1]  # above the floor, m
-                usual = float(np.median(heights))
                 if abs(guessed - measured) > mapper.association.height_slip_m:
                     if abs(measured - usual) < abs(guessed - usual) or \
                             abs(measured - usual) <= mapper.association.misread_floor_m:

@@ -149,6 +149,14 @@ class OdometryConfig:
     """... the prediction is the last *trusted* step when the last step was a surprise (it departed from its own
     prediction and no second opinion brought it back): a weakly seen view that slid 8 cm in one frame was
     otherwise carried on, blind frame after blind frame (synthetic:3, frames 2056-2067). False: the last step."""
+    blind_photometric: bool = True
+    """In such a view, measure the motion along the blind directions on the image's texture (the floor's,
+    walking down a corridor): Gauss-Newton on brightness over those directions alone, the rest as depth
+    aligned (:mod:`mapper.photometric`). Depth, and the hybrid's depth term, pull that motion toward none:
+    a 2.5 m corridor walk was tracked as 0.7 m (synthetic:9)."""
+    photometric_sigma_m: float = 0.004
+    """... a direction is measured only where the texture pins it to this standard deviation per frame, m
+    (a blank wall's are not: they keep the prediction's)."""
     blind_damping: float = 0.97
     """... the prediction's translation shrunk by this factor each such frame (a camera that stops in front
     of a blank wall must not be carried on far: at 0.97 it is carried at most 33 steps' worth, about 1 m at

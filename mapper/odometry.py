@@ -6,9 +6,12 @@ each frame against the previous one, started from an ORB + PnP estimate of
 the step, or else from the previous motion (constant velocity).
 
 - A view whose surface normals leave a motion unobservable (a corridor, a
-  lone wall; :func:`alignment_information`) is tracked with intensity and
-  depth at once; with no feature matches either (a blank wall), the motion
-  along the blind directions is the prediction's (:func:`keep_observable`).
+  lone wall; :func:`alignment_information`, on the readings the alignment
+  uses) is tracked with intensity and depth at once; with no feature
+  matches either (a blank wall), the motion along the blind directions is
+  the prediction's (:func:`keep_observable`). Then the image's texture
+  measures that motion where it can (:mod:`mapper.photometric`: a
+  corridor's floor does, a blank wall does not).
 - A step that departs from the prediction by more than a walking camera's
   acceleration is aligned again with the other method; the answer nearer
   the prediction is kept.
@@ -30,6 +33,7 @@ import numpy as np
 from frame_parser.frame import CameraIntrinsics, RGBDFrame
 from frame_parser.open3d_loader import import_open3d
 from mapper.config import KeyframeConfig, OdometryConfig
+from mapper.photometric import blind_photometric_step
 
 
 @dataclass(frozen=True)
@@ -69,6 +73,7 @@ class RGBDOdometry:
         matrix = np.array([[intrinsics.fx * sx, 0.0, (intrinsics.cx + 0.5) * sx - 0.5],
                            [0.0, intrinsics.fy * sy, (intrinsics.cy + 0.5) * sy - 0.5],
                            [0.0, 0.0, 1.0]])
+        self._camera_matrix = matrix
         core = self._o3d.core
         self._intrinsics = core.Tensor(matrix, core.Dtype.Float64)
         odometry = self._o3d.t.pipelines.odometry
@@ -77,6 +82,7 @@ class RGBDOdometry:
         self._fallback = odometry.Method.Hybrid
         self._loss = odometry.OdometryLossParams(self.config.depth_outlier_m, 0.05, 0.1)
         self._previous = None
+        self._previous_gray: np.ndarray | None = None
         self._velocity = np.eye(4)
         self._trusted = False
         """Whether the constant-velocity prediction may be coasted onto (see OdometryConfig.max_coast_s)."""
@@ -91,6 +97,8 @@ class RGBDOdometry:
         self._dt = 1.0 / 30.0
         self.coasted = 0
         """Frames that took weakly seen motion from the prediction (both aligners unbelievable)."""
+        self.photometric = 0
+        """Degenerate frames whose blind motion the image's texture measured (:mod:`mapper.photometric`)."""
 
     def state(self) -> dict:
         """The tracker's memory besides the previous frame itself (see :meth:`restore`), for a checkpoint."""
@@ -109,9 +117,9 @@ class RGBDOdometry:
         self._steady = np.array(state.get("steady", state["velocity"]), np.float64)
         self._trusted, self._coasting = bool(state["trusted"]), int(state["coasting"])
         self._time, self._dt, self.coasted = state["time"], float(state["dt"]), int(state["coasted"])
-        self._previous = self._features = None
+        self._previous = self._previous_gray = self._features = None
         if previous is not None:
-            self._previous = self._image(previous)
+            self._previous, self._previous_gray, _ = self._image(previous)
             if self.config.feature_guess:
                 self._features = self._features_of(previous)
 
@@ -121,19 +129,49 @@ class RGBDOdometry:
         return keypoints, descriptors, frame.depth_m
 
     def _image(self, frame: RGBDFrame):
+        """Open3D's RGBD image of ``frame`` at tracking scale; and its intensity (0-1) and depth there."""
         o3d = self._o3d
         rgb = cv2.resize(frame.rgb, self._size, interpolation=cv2.INTER_AREA)
         if self.config.depth_downsample == "mean":
             depth = block_mean_depth(frame.depth_m, self._size, self.config.depth_block_jump)
         else:
             depth = cv2.resize(frame.depth_m.astype(np.float32), self._size, interpolation=cv2.INTER_NEAREST)
-        return o3d.t.geometry.RGBDImage(o3d.t.geometry.Image(np.ascontiguousarray(rgb)),
-                                        o3d.t.geometry.Image(np.ascontiguousarray(depth)))
+        gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY).astype(np.float32) / 255.0
+        image = o3d.t.geometry.RGBDImage(o3d.t.geometry.Image(np.ascontiguousarray(rgb)),
+                                         o3d.t.geometry.Image(np.ascontiguousarray(depth)))
+        return image, gray, depth
+
+    def _measure_blind(self, previous_gray: np.ndarray, gray: np.ndarray, depth: np.ndarray, transform: np.ndarray, predicted: np.ndarray,
+                       featured: bool, information: np.ndarray) -> np.ndarray:
+        """``transform`` with the motion along the blind directions measured on the image's texture.
+
+        Started from the prediction's blind motion (damped without features, as for a blank wall); the
+        directions the texture pins take the image's answer, unless it is more than a walking camera's
+        acceleration off the prediction; the others keep the prediction's. Nothing pinned, or too far
+        off: ``transform`` as the alignment logic left it.
+        """
+        prior = predicted.copy()
+        if not featured:
+            prior[:3, 3] *= self.config.blind_damping
+        start = keep_observable(prior, transform, information, self.config.degenerate_eigenvalue)
+        values, vectors = np.linalg.eigh(information)
+        blind = vectors[:, values < self.config.degenerate_eigenvalue]
+        measured = blind_photometric_step(previous_gray, gray, depth, self._camera_matrix, start, blind,
+                                          depth_max_m=self.config.depth_max_m,
+                                          sigma_m=self.config.photometric_sigma_m)
+        if measured.measured == 0:
+            return transform
+        step = measured.previous_from_current
+        if self._gates_apart(start, step) > 1.0:  # more than a walking camera's acceleration off the prediction
+            return transform
+        self.photometric += 1
+        return step
 
     def track(self, frame: RGBDFrame) -> OdometryStep:
         """Motion from the previous frame to ``frame`` (identity for the first)."""
-        image = self._image(frame)
+        image, gray, depth = self._image(frame)
         previous, self._previous = self._previous, image
+        previous_gray, self._previous_gray = self._previous_gray, gray
         dt, self._time = frame.timestamp - self._time if self._time is not None else 0.0, frame.timestamp
         if previous is None:
             return OdometryStep(np.eye(4), 1.0, True)
@@ -144,7 +182,10 @@ class RGBDOdometry:
             if features is not None:
                 guess, featured = features, True
         method = self._method
-        information = alignment_information(frame.depth_m, frame.intrinsics, smooth=self.config.smooth_normals)
+        # What the alignment can see: readings past depth_max_m are not aligned on, so they pin nothing (the
+        # far end of a corridor at 4-4.5 m made a walk along it look seen, and depth alone then stalled).
+        aligned_depth = np.where(frame.depth_m <= self.config.depth_max_m, frame.depth_m, 0.0)
+        information = alignment_information(aligned_depth, frame.intrinsics, smooth=self.config.smooth_normals)
         degenerate = information is None or \
             np.linalg.eigvalsh(information[3:, 3:])[0] < self.config.degenerate_eigenvalue
         if method != self._fallback and degenerate:
@@ -172,6 +213,8 @@ class RGBDOdometry:
             if blind_prior is not None and self.config.confirm_features:
                 # The second opinion aligns from other starts: their blind part is theirs, not the view's.
                 transform = keep_observable(blind_prior, transform, information, self.config.degenerate_eigenvalue)
+        if degenerate and information is not None and self.config.blind_photometric:
+            transform = self._measure_blind(previous_gray, gray, depth, transform, predicted, featured, information)
         ok = self._plausible(transform, fitness)
         if not ok and self._method != self._fallback:
             # Depth alone slides along a lone plane (a wall filling the view): intensity pins it.

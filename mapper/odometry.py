@@ -141,14 +141,17 @@ class RGBDOdometry:
                                          o3d.t.geometry.Image(np.ascontiguousarray(depth)))
         return image, gray, depth
 
-    def _measure_blind(self, previous_gray: np.ndarray, gray: np.ndarray, depth: np.ndarray, transform: np.ndarray, predicted: np.ndarray,
-                       featured: bool, information: np.ndarray) -> np.ndarray:
+    def _measure_blind(self, previous_gray: np.ndarray, gray: np.ndarray, depth: np.ndarray,
+                       transform: np.ndarray, predicted: np.ndarray, featured: bool,
+                       information: np.ndarray) -> np.ndarray:
         """``transform`` with the motion along the blind directions measured on the image's texture.
 
-        Started from the prediction's blind motion (damped without features, as for a blank wall); the
-        directions the texture pins take the image's answer, unless it is more than a walking camera's
-        acceleration off the prediction; the others keep the prediction's. Nothing pinned, or too far
-        off: ``transform`` as the alignment logic left it.
+        Measured twice, from the prediction's blind motion (damped without features, as for a blank wall)
+        and from one acceleration gate beside it: the texture decided only if both starts end within a
+        quarter gate of each other, and within a gate of the prediction (a walking camera's acceleration).
+        Then the directions the texture pins take the image's answer and the others the prediction's;
+        otherwise ``transform`` stays as the alignment logic left it. A sliver of floor under a blank
+        wall pins nothing for sure: the answer then stays where it was started.
         """
         prior = predicted.copy()
         if not featured:
@@ -156,13 +159,15 @@ class RGBDOdometry:
         start = keep_observable(prior, transform, information, self.config.degenerate_eigenvalue)
         values, vectors = np.linalg.eigh(information)
         blind = vectors[:, values < self.config.degenerate_eigenvalue]
-        measured = blind_photometric_step(previous_gray, gray, depth, self._camera_matrix, start, blind,
+        gate = self.config.max_accel_m_s2 * self._dt ** 2
+        aside = start @ _twist(blind @ np.full(blind.shape[1], gate / np.sqrt(max(blind.shape[1], 1))))
+        answers = [blind_photometric_step(previous_gray, gray, depth, self._camera_matrix, begin, blind,
                                           depth_max_m=self.config.depth_max_m,
-                                          sigma_m=self.config.photometric_sigma_m)
-        if measured.measured == 0:
+                                          sigma_m=self.config.photometric_sigma_m) for begin in (start, aside)]
+        if min(answer.measured for answer in answers) == 0:
             return transform
-        step = measured.previous_from_current
-        if self._gates_apart(start, step) > 1.0:  # more than a walking camera's acceleration off the prediction
+        step, other = (answer.previous_from_current for answer in answers)
+        if self._gates_apart(step, other) > 0.25 or self._gates_apart(start, step) > 1.0:
             return transform
         self.photometric += 1
         return step
@@ -458,10 +463,15 @@ def keep_observable(guess: np.ndarray, aligned: np.ndarray, information: np.ndar
     values, vectors = np.linalg.eigh(information)
     blind = vectors[:, values < threshold]
     twist = twist - blind @ (blind.T @ twist)
+    return guess @ _twist(twist)
+
+
+def _twist(twist: np.ndarray) -> np.ndarray:
+    """The rigid motion of a small twist (rotation vector, translation), as :func:`keep_observable` reads one."""
     step = np.eye(4)
-    step[:3, :3] = cv2.Rodrigues(twist[:3])[0]
+    step[:3, :3] = cv2.Rodrigues(np.ascontiguousarray(twist[:3], np.float64))[0]
     step[:3, 3] = twist[3:]
-    return guess @ step
+    return step
 
 
 def motion_since(reference_from_camera: np.ndarray) -> tuple[float, float]:

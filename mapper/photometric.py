@@ -56,6 +56,25 @@ def _skew_rows(points: np.ndarray) -> np.ndarray:
     return np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], 1)
 
 
+def image_noise(gray: np.ndarray) -> float:
+    """Standard deviation of an image's noise (Immerkaer, "Fast noise variance estimation", CVIU 1996).
+
+    The mean absolute response to a Laplacian difference mask that cancels
+    smooth brightness and straight edges; texture inflates it only a little.
+    """
+    mask = np.array([[1, -2, 1], [-2, 4, -2], [1, -2, 1]], np.float32)
+    response = cv2.filter2D(gray.astype(np.float32), -1, mask)[1:-1, 1:-1]
+    return float(np.sqrt(np.pi / 2.0) * np.mean(np.abs(response)) / 6.0)
+
+
+def _gradient_gain(blur_px: float) -> float:
+    """Standard deviation of one gradient component (blur, then Sobel / 8) per unit of white image noise."""
+    impulse = np.zeros((41, 41), np.float32)
+    impulse[20, 20] = 1.0
+    kernel = cv2.Sobel(cv2.GaussianBlur(impulse, (0, 0), blur_px), cv2.CV_32F, 1, 0, ksize=3) / 8.0
+    return float(np.sqrt(np.sum(kernel.astype(np.float64) ** 2)))
+
+
 def _bilinear(image: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return cv2.remap(image, u.astype(np.float32).reshape(-1, 1), v.astype(np.float32).reshape(-1, 1),
                      cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).ravel()
@@ -72,7 +91,8 @@ def blind_photometric_step(previous_gray: np.ndarray, current_gray: np.ndarray, 
                            camera_matrix: np.ndarray, start: np.ndarray, blind: np.ndarray, *,
                            depth_max_m: float, sigma_m: float, levels: int = 2, iterations: int = 6,
                            huber: float = 0.04, max_points: int = 12000, blur_px: float = 1.0,
-                           min_alignment: float = 0.5, min_gradient: float = 0.003) -> BlindStep:
+                           min_alignment: float = 0.5, min_gradient: float = 0.003, noise_factor: float = 4.0,
+                           min_points: int = 200) -> BlindStep:
     """Refine ``start`` along the ``blind`` motion directions by photometric alignment.
 
     Parameters
@@ -102,8 +122,11 @@ def blind_photometric_step(previous_gray: np.ndarray, current_gray: np.ndarray, 
     min_alignment : float
         A pixel is used only where its brightness gradient is within acos(this) of the flow of one of the
         blind motions (texture they move across, not along).
-    min_gradient : float
-        ... and the gradient is at least this, intensity per pixel.
+    min_gradient, noise_factor : float
+        ... and the gradient is at least ``min_gradient`` (intensity per pixel) and ``noise_factor`` times
+        what the image's noise (:func:`image_noise`) gives a gradient component.
+    min_points : int
+        With fewer such pixels nothing is measured.
 
     Returns
     -------
@@ -116,6 +139,7 @@ def blind_photometric_step(previous_gray: np.ndarray, current_gray: np.ndarray, 
         return BlindStep(start, 0, np.full(m, np.inf))
     # A rendered or sharp image aliases thin lines (a plank's joint): they step from pixel to pixel, and
     # compared again after a motion along them, the steps say "no motion". A slight blur takes them out.
+    current_raw = current_gray
     previous_gray = cv2.GaussianBlur(previous_gray, (0, 0), blur_px)
     current_gray = cv2.GaussianBlur(current_gray, (0, 0), blur_px)
     fx, fy, cx, cy = camera_matrix[0, 0], camera_matrix[1, 1], camera_matrix[0, 2], camera_matrix[1, 2]
@@ -133,12 +157,17 @@ def blind_photometric_step(previous_gray: np.ndarray, current_gray: np.ndarray, 
     gy = cv2.Sobel(current_gray, cv2.CV_32F, 0, 1, ksize=3)[rows, cols] / 8.0
     along = np.abs(gx[:, None] * flow[:, 0] + gy[:, None] * flow[:, 1])  # (N, m)
     aligned = along / (np.hypot(gx, gy)[:, None] * np.linalg.norm(flow, axis=1) + 1e-12)
-    keep = np.flatnonzero((aligned.max(axis=1) > min_alignment) & (np.hypot(gx, gy) > min_gradient))
-    if len(keep) < 50:
+    # Texture, not the sensor's noise: a gradient above min_gradient and well above the image's typical one
+    # (mostly noise: a noise gradient is no structure the next image repeats, and would fake information).
+    magnitude = np.hypot(gx, gy)
+    floor = max(min_gradient, noise_factor * image_noise(current_raw) * _gradient_gain(blur_px))
+    keep = np.flatnonzero((aligned.max(axis=1) > min_alignment) & (magnitude > floor))
+    if len(keep) < min_points:
         return BlindStep(start, 0, np.full(m, np.inf))
     if len(keep) > max_points:
         keep = keep[np.argpartition(along[keep].max(axis=1), -max_points)[-max_points:]]
     rows, cols, points_c, point_jacobian = rows[keep], cols[keep], points_c[keep], point_jacobian[keep]
+    flow, magnitude = flow[keep], magnitude[keep]
     pyramid_prev, pyramid_cur = [previous_gray], [current_gray]
     for _ in range(levels - 1):
         pyramid_prev.append(cv2.pyrDown(pyramid_prev[-1]))
@@ -181,9 +210,23 @@ def blind_photometric_step(previous_gray: np.ndarray, current_gray: np.ndarray, 
             if np.abs(delta).max() < 1e-5:
                 break
     # How well the image pins each direction: the residual's robust spread over the fine level's information.
+    # How well the image pins each direction of the answer. Each eigen-direction of the Gauss-Newton matrix
+    # counts only the pixels whose gradient lies along its own flow: an edge nearly parallel to a motion
+    # (a skirting board's, 3 degrees off a slide along it) formally pins it, but its aliasing and blur
+    # decide the answer. Then the residual's robust spread over that information gives a standard
+    # deviation, optimistic as it treats pixels as independent.
     spread = 1.4826 * float(np.median(np.abs(residual)))
     values, vectors = np.linalg.eigh(hessian)
-    sigma = spread / np.sqrt(np.maximum(values, 1e-30))
+    sigma = np.full(m, np.inf)
+    seen_flow = flow[ok] @ vectors  # (n, 2, m): each pixel's flow along each eigen-direction
+    gradient_seen = np.stack([grad_u, grad_v], axis=1)
+    for k in range(m):
+        along = np.abs(np.einsum("ni,ni->n", gradient_seen, seen_flow[:, :, k]))
+        cosine = along / (np.hypot(grad_u, grad_v) * np.linalg.norm(seen_flow[:, :, k], axis=1) + 1e-12)
+        support = cosine > min_alignment
+        if support.sum() >= min_points:
+            information = float(np.sum(weight[support] * (jacobian[support] @ vectors[:, k]) ** 2))
+            sigma[k] = spread / np.sqrt(max(information, 1e-30))
     pinned = vectors[:, sigma < sigma_m]
     coefficients = pinned @ (pinned.T @ coefficients)  # the poorly pinned directions keep the start's motion
     return BlindStep(start @ _twist_matrix(blind @ coefficients), int(pinned.shape[1]), sigma)

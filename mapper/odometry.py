@@ -104,7 +104,7 @@ class RGBDOdometry:
         """The tracker's memory besides the previous frame itself (see :meth:`restore`), for a checkpoint."""
         return {"velocity": self._velocity.copy(), "steady": self._steady.copy(), "trusted": self._trusted,
                 "coasting": self._coasting,
-                "time": self._time, "dt": self._dt, "coasted": self.coasted}
+                "time": self._time, "dt": self._dt, "coasted": self.coasted, "photometric": self.photometric}
 
     def restore(self, state: dict, previous: RGBDFrame | None) -> None:
         """Continue after ``previous``, the last frame tracked before :meth:`state` was taken.
@@ -117,6 +117,7 @@ class RGBDOdometry:
         self._steady = np.array(state.get("steady", state["velocity"]), np.float64)
         self._trusted, self._coasting = bool(state["trusted"]), int(state["coasting"])
         self._time, self._dt, self.coasted = state["time"], float(state["dt"]), int(state["coasted"])
+        self.photometric = int(state.get("photometric", 0))
         self._previous = self._previous_gray = self._features = None
         if previous is not None:
             self._previous, self._previous_gray, _ = self._image(previous)

@@ -67,6 +67,10 @@ class MapResult:
     floor measured ('lifted'), whose floor was a desk top and was left out ('floor_dropped'), whose parse
     stood on a misfit floor and was left out whole ('misfit') and moved onto
     known walls ('moved'); landmarks merged into an older one they converged onto ('merged')."""
+    tracking: dict = field(default_factory=dict)
+    """Frames whose motion along directions depth could not see was measured on the image's texture
+    ('photometric'), and frames that kept the prediction's motion after two aligners disagreed with it
+    ('coasted'); empty with ground-truth poses."""
 
 
 def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", every: int = 1,
@@ -298,8 +302,10 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     plan_odometry = _plan(landmarks, observations, odometry_keyposes, None, config)
     timings["graph_update"] = list(graph.update_ms)
     timings["graph_estimate"] = list(graph.estimate_ms)
+    tracking = {"photometric": odometry.photometric, "coasted": odometry.coasted} if odometry is not None else {}
     return MapResult(plan, plan_odometry, frame_indices, np.array(stamps), np.array(world_poses),
-                     np.array(odometry_world), keyframes, len(landmarks), lost, failures, timings, corrections)
+                     np.array(odometry_world), keyframes, len(landmarks), lost, failures, timings, corrections,
+                     tracking)
 
 
 def frame_poses(frame_indices: list[int], anchors: list, odometry_poses: list[np.ndarray],

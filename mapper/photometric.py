@@ -90,7 +90,7 @@ def _twist_matrix(twist: np.ndarray) -> np.ndarray:
 def blind_photometric_step(previous_gray: np.ndarray, current_gray: np.ndarray, current_depth_m: np.ndarray,
                            camera_matrix: np.ndarray, start: np.ndarray, blind: np.ndarray, *,
                            depth_max_m: float, sigma_m: float, levels: int = 2, iterations: int = 6,
-                           huber: float = 0.04, max_points: int = 12000, blur_px: float = 1.0,
+                           huber: float = 0.04, max_points: int = 4000, blur_px: float = 1.0,
                            min_alignment: float = 0.5, min_gradient: float = 0.003, noise_factor: float = 4.0,
                            min_points: int = 200) -> BlindStep:
     """Refine ``start`` along the ``blind`` motion directions by photometric alignment.
@@ -142,6 +142,16 @@ def blind_photometric_step(previous_gray: np.ndarray, current_gray: np.ndarray, 
     current_raw = current_gray
     previous_gray = cv2.GaussianBlur(previous_gray, (0, 0), blur_px)
     current_gray = cv2.GaussianBlur(current_gray, (0, 0), blur_px)
+    # Texture, not the sensor's noise: a gradient well above what the image's own noise gives one (a noise
+    # gradient is no structure the next image repeats, and would fake information).
+    gx = cv2.Sobel(current_gray, cv2.CV_32F, 1, 0, ksize=3)[rows, cols] / 8.0
+    gy = cv2.Sobel(current_gray, cv2.CV_32F, 0, 1, ksize=3)[rows, cols] / 8.0
+    magnitude = np.hypot(gx, gy)
+    floor = max(min_gradient, noise_factor * image_noise(current_raw) * _gradient_gain(blur_px))
+    textured = magnitude > floor
+    if textured.sum() < min_points:
+        return BlindStep(start, 0, np.full(m, np.inf))
+    rows, cols, gx, gy, magnitude = rows[textured], cols[textured], gx[textured], gy[textured], magnitude[textured]
     fx, fy, cx, cy = camera_matrix[0, 0], camera_matrix[1, 1], camera_matrix[0, 2], camera_matrix[1, 2]
     z = depth[rows, cols].astype(np.float64)
     points_c = np.stack([(cols - cx) / fx * z, (rows - cy) / fy * z, z], axis=1)
@@ -153,21 +163,15 @@ def blind_photometric_step(previous_gray: np.ndarray, current_gray: np.ndarray, 
     projection = np.stack([np.stack([fx / z, np.zeros_like(z), -fx * points_c[:, 0] / z ** 2], -1),
                            np.stack([np.zeros_like(z), fy / z, -fy * points_c[:, 1] / z ** 2], -1)], 1)
     flow = projection @ start[:3, :3] @ point_jacobian  # (N, 2, m): pixels per unit of each direction
-    gx = cv2.Sobel(current_gray, cv2.CV_32F, 1, 0, ksize=3)[rows, cols] / 8.0
-    gy = cv2.Sobel(current_gray, cv2.CV_32F, 0, 1, ksize=3)[rows, cols] / 8.0
     along = np.abs(gx[:, None] * flow[:, 0] + gy[:, None] * flow[:, 1])  # (N, m)
-    aligned = along / (np.hypot(gx, gy)[:, None] * np.linalg.norm(flow, axis=1) + 1e-12)
-    # Texture, not the sensor's noise: a gradient above min_gradient and well above the image's typical one
-    # (mostly noise: a noise gradient is no structure the next image repeats, and would fake information).
-    magnitude = np.hypot(gx, gy)
-    floor = max(min_gradient, noise_factor * image_noise(current_raw) * _gradient_gain(blur_px))
-    keep = np.flatnonzero((aligned.max(axis=1) > min_alignment) & (magnitude > floor))
+    aligned = along / (magnitude[:, None] * np.linalg.norm(flow, axis=1) + 1e-12)
+    keep = np.flatnonzero(aligned.max(axis=1) > min_alignment)
     if len(keep) < min_points:
         return BlindStep(start, 0, np.full(m, np.inf))
     if len(keep) > max_points:
         keep = keep[np.argpartition(along[keep].max(axis=1), -max_points)[-max_points:]]
     rows, cols, points_c, point_jacobian = rows[keep], cols[keep], points_c[keep], point_jacobian[keep]
-    flow, magnitude = flow[keep], magnitude[keep]
+    flow = flow[keep]
     pyramid_prev, pyramid_cur = [previous_gray], [current_gray]
     for _ in range(levels - 1):
         pyramid_prev.append(cv2.pyrDown(pyramid_prev[-1]))

@@ -90,7 +90,7 @@ def _twist_matrix(twist: np.ndarray) -> np.ndarray:
 def blind_photometric_step(previous_gray: np.ndarray, current_gray: np.ndarray, current_depth_m: np.ndarray,
                            camera_matrix: np.ndarray, start: np.ndarray, blind: np.ndarray, *,
                            depth_max_m: float, sigma_m: float, levels: int = 2, iterations: int = 6,
-                           huber: float = 0.04, max_points: int = 4000, blur_px: float = 1.0,
+                           huber: float = 0.04, max_points: int = 12000, blur_px: float = 1.0,
                            min_alignment: float = 0.5, min_gradient: float = 0.003, noise_factor: float = 4.0,
                            min_points: int = 200) -> BlindStep:
     """Refine ``start`` along the ``blind`` motion directions by photometric alignment.

@@ -161,14 +161,17 @@ class RGBDOdometry:
         values, vectors = np.linalg.eigh(information)
         blind = vectors[:, values < self.config.degenerate_eigenvalue]
         gate = self.config.max_accel_m_s2 * self._dt ** 2
-        aside = start @ _twist(blind @ np.full(blind.shape[1], gate / np.sqrt(max(blind.shape[1], 1))))
-        answers = [blind_photometric_step(previous_gray, gray, depth, self._camera_matrix, begin, blind,
-                                          depth_max_m=self.config.depth_max_m,
-                                          sigma_m=self.config.photometric_sigma_m) for begin in (start, aside)]
-        if min(answer.measured for answer in answers) == 0:
+        def measure(begin: np.ndarray):
+            return blind_photometric_step(previous_gray, gray, depth, self._camera_matrix, begin, blind,
+                                          depth_max_m=self.config.depth_max_m, sigma_m=self.config.photometric_sigma_m)
+
+        first = measure(start)
+        if first.measured == 0 or self._gates_apart(start, first.previous_from_current) > 1.0:
             return transform
-        step, other = (answer.previous_from_current for answer in answers)
-        if self._gates_apart(step, other) > 0.25 or self._gates_apart(start, step) > 1.0:
+        aside = start @ _twist(blind @ np.full(blind.shape[1], gate / np.sqrt(max(blind.shape[1], 1))))
+        second = measure(aside)
+        step = first.previous_from_current
+        if second.measured == 0 or self._gates_apart(step, second.previous_from_current) > 0.25:
             return transform
         self.photometric += 1
         return step

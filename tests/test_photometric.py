@@ -95,3 +95,29 @@ def test_texture_moved_across_pins_the_slide_and_its_size():
     assert step.measured == 1
     # previous_from_current: the current camera sits 2 cm to the right of the previous one
     assert step.previous_from_current[0, 3] == pytest.approx(0.02, abs=0.002)
+
+
+def test_readings_past_the_aligned_range_do_not_make_a_corridor_look_seen():
+    """The corridor's end 4.4-4.8 m ahead: past depth_max_m (4 m) the alignment ignores it, and so must the
+    degeneracy test, or depth alone is trusted along a walk it cannot see."""
+    from frame_parser.config import SensorConfig
+    from mapper.config import OdometryConfig
+    from mapper.odometry import RGBDOdometry, alignment_information
+    from mapper.sources.synthetic.building import Building
+    from mapper.sources.synthetic.render import Renderer
+    from mapper.sources.synthetic.spec import BuildingSpec, RoomSpec
+    from mapper.sources.synthetic.tour import camera_pose
+
+    spec = BuildingSpec(name="corridor", seed=0, rooms=(RoomSpec("corridor", ((0.0, 0.0, 5.6, 1.6),)),))
+    renderer = Renderer(Building(spec), INTRINSICS, SensorConfig(), noise=False)  # no dropout: readings to 5 m
+    frames = []
+    for index, x in enumerate((1.0, 1.005)):  # a small step: no surprise for the tracker
+        view = renderer.render(camera_pose(np.array([x, 0.8, 1.4]), 0.0, math.radians(-15.0), 0.0),
+                               np.random.default_rng(index))
+        frames.append(RGBDFrame(view.rgb, view.depth_m, INTRINSICS, index / 15.0, index))
+    config = OdometryConfig()
+    everything = alignment_information(frames[1].depth_m, INTRINSICS, smooth=True)
+    assert np.linalg.eigvalsh(everything[3:, 3:])[0] > config.degenerate_eigenvalue  # the end wall, if counted
+    odometry = RGBDOdometry(INTRINSICS, config)
+    odometry.track(frames[0])
+    assert odometry.track(frames[1]).doubtful  # degenerate on what the alignment uses

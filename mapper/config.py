@@ -318,6 +318,10 @@ class PlanConfig:
     kept partitions from being cut at a desk's face and rooms from merging). As far as the layout may infer
     past a measurement (max_inferred_m) and the measurement's end may miss the corner (corner_snap_m): at
     1.0, a corridor's walls ran on 1.05 m past its end wall, out of the building."""
+    abutting_wall_m: float = 0.3
+    """A wall is cut between the two faces of a perpendicular wall at most this thick that both end on it
+    (an inner wall meeting an outer one: there the outer wall has no face, the inner wall's end is), m (0:
+    off). Faces that face each other (a door's reveals) are a gap, not a wall, and cut nothing."""
     min_group_m: float = 1.0
     """Wall pieces joined end to wall (within touch_m) into a group shorter than this in all stand free of
     the building's walls: a cabinet's faces, dropped, m (0: off)."""

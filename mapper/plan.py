@@ -225,6 +225,7 @@ def build_plan(evidence: list[WallEvidence], floor_fans_w: list[np.ndarray], cam
     _trim_overhangs(lines, config.overhang_m, config.corner_snap_m)
     _snap_corners(lines, config.corner_snap_m)
     lines = _drop_free_standing(lines, config.min_group_m, config.max_stub_m, config.touch_m)
+    _cut_where_walls_abut(lines, config.abutting_wall_m)
 
     plan_walls, doors = [], []
     for e, coordinate, pieces in lines:
@@ -416,6 +417,35 @@ def _drop_free_standing(lines: list, min_group_m: float, max_stub_m: float, touc
         if remaining:
             kept.append((e, coordinate, remaining))
     return kept
+
+
+def _cut_where_walls_abut(lines: list, thickness_m: float, tolerance_m: float = 0.03) -> None:
+    """Cut each wall between the two faces of a perpendicular wall that ends on it (in place).
+
+    An inner wall meeting an outer one at a T: the outer wall's face runs
+    up to one face of the inner wall and on from the other, and between
+    them is the inner wall's end, not a face. The wall's landmark is one
+    plane across both rooms, so its line crossed the inner wall's thickness
+    (0.15 m at every such junction, ~2 % of synthetic:3's plan, all of it
+    scored wrong). Two faces qualify when both have a piece ending on this
+    wall's line (after the corner snap) on the side it faces, they face away
+    from each other (a solid between them; a door's reveals face each other)
+    and are at most ``thickness_m`` apart.
+    """
+    if thickness_m <= 0:
+        return
+    for e, coordinate, pieces in lines:
+        ending = []  # (coordinate, sign) of perpendicular faces with a piece ending on this line, room side
+        for other, other_coordinate, other_pieces in lines:
+            if other.axis == e.axis:
+                continue
+            if any((abs(min(piece) - coordinate) <= tolerance_m) if e.sign > 0 else
+                   (abs(max(piece) - coordinate) <= tolerance_m) for piece in other_pieces):
+                ending.append((other_coordinate, other.sign))
+        holes = [(low, high) for low, low_sign in ending for high, high_sign in ending
+                 if low_sign < 0 < high_sign and 0 < high - low <= thickness_m]
+        if holes:
+            pieces[:] = subtract_intervals([sorted(piece) for piece in pieces], [list(hole) for hole in holes])
 
 
 def _snap_corners(lines: list, snap_m: float) -> None:

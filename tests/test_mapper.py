@@ -621,6 +621,30 @@ def test_a_wall_running_on_past_an_outside_corner_is_cut_back_but_not_past_a_par
     assert abs(max(max(s[0], s[2]) for s in south.segments) - 3.8) < 1e-6
 
 
+def test_a_wall_is_cut_across_the_end_of_an_inner_wall_that_meets_it_but_not_across_a_gap():
+    def evidence(j, axis, sign, coordinate, stretches):
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5)
+
+    outer = [evidence(0, 1, 1.0, 0.0, [[0.0, 6.0]]), evidence(1, 1, -1.0, 4.0, [[0.0, 6.0]]),
+             evidence(2, 0, 1.0, 0.0, [[0.0, 4.0]]), evidence(3, 0, -1.0, 6.0, [[0.0, 4.0]])]
+    fans = [np.array([[0.0, 0.0], [2.9, 0.0], [2.9, 4.0], [0.0, 4.0]]),
+            np.array([[3.1, 0.0], [6.0, 0.0], [6.0, 4.0], [3.1, 4.0]])]
+    cameras = [(np.array([1.5, 2.0]), 2.6), (np.array([4.5, 2.0]), 2.6)]
+
+    def south(faces, config=PlanConfig()):
+        plan = build_plan(outer + faces, fans, cameras, AssociationConfig(), config)
+        wall = next(w for w in plan.walls if w.normal == (0.0, 1.0))
+        return sorted([round(min(s[0], s[2]), 3), round(max(s[0], s[2]), 3)] for s in wall.segments), plan
+
+    inner = [evidence(4, 0, -1.0, 2.925, [[0.0, 4.0]]), evidence(5, 0, 1.0, 3.075, [[0.0, 4.0]])]  # 15 cm thick
+    pieces, plan = south(inner)
+    assert pieces == [[0.0, 2.925], [3.075, 6.0]] and len(plan.rooms) == 2 and not plan.doors
+    assert south(inner, PlanConfig(abutting_wall_m=0.0))[0] == [[0.0, 6.0]]
+    # Two faces that face each other (a gap's sides, 15 cm apart) are no wall: nothing is cut.
+    facing = [evidence(4, 0, 1.0, 2.925, [[0.0, 1.0]]), evidence(5, 0, -1.0, 3.075, [[0.0, 1.0]])]
+    assert south(facing)[0] == [[0.0, 6.0]]
+
+
 def test_a_keyframe_without_floor_is_held_near_the_usual_camera_height():
     graph = WallGraph(GraphConfig())
     first = pose(0.0, 1.0, 1.0, z=1.4)

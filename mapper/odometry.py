@@ -33,7 +33,7 @@ import numpy as np
 from frame_parser.frame import CameraIntrinsics, RGBDFrame
 from frame_parser.open3d_loader import import_open3d
 from mapper.config import KeyframeConfig, OdometryConfig
-from mapper.photometric import blind_photometric_step
+from mapper.photometric import blind_photometric_step, twist_matrix
 
 
 @dataclass(frozen=True)
@@ -168,7 +168,7 @@ class RGBDOdometry:
         first = measure(start)
         if first.measured == 0 or self._gates_apart(start, first.previous_from_current) > 1.0:
             return transform
-        aside = start @ _twist(blind @ np.full(blind.shape[1], gate / np.sqrt(max(blind.shape[1], 1))))
+        aside = start @ twist_matrix(blind @ np.full(blind.shape[1], gate / np.sqrt(max(blind.shape[1], 1))))
         second = measure(aside)
         step = first.previous_from_current
         if second.measured == 0 or self._gates_apart(step, second.previous_from_current) > 0.25:
@@ -467,15 +467,7 @@ def keep_observable(guess: np.ndarray, aligned: np.ndarray, information: np.ndar
     values, vectors = np.linalg.eigh(information)
     blind = vectors[:, values < threshold]
     twist = twist - blind @ (blind.T @ twist)
-    return guess @ _twist(twist)
-
-
-def _twist(twist: np.ndarray) -> np.ndarray:
-    """The rigid motion of a small twist (rotation vector, translation), as :func:`keep_observable` reads one."""
-    step = np.eye(4)
-    step[:3, :3] = cv2.Rodrigues(np.ascontiguousarray(twist[:3], np.float64))[0]
-    step[:3, 3] = twist[3:]
-    return step
+    return guess @ twist_matrix(twist)
 
 
 def motion_since(reference_from_camera: np.ndarray) -> tuple[float, float]:

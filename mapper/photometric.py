@@ -76,13 +76,17 @@ def _gradient_gain(blur_px: float) -> float:
 
 
 def _bilinear(image: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return cv2.remap(image, u.astype(np.float32).reshape(-1, 1), v.astype(np.float32).reshape(-1, 1),
-                     cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).ravel()
+    """``image`` at the points (u, v), bilinear (in chunks: OpenCV's remap takes maps under 32,767 rows)."""
+    u, v = np.asarray(u, np.float32).ravel(), np.asarray(v, np.float32).ravel()
+    chunks = [cv2.remap(image, u[i:i + 32000].reshape(-1, 1), v[i:i + 32000].reshape(-1, 1), cv2.INTER_LINEAR,
+                        borderMode=cv2.BORDER_REPLICATE).ravel() for i in range(0, len(u), 32000)]
+    return np.concatenate(chunks) if chunks else np.zeros(0, image.dtype)
 
 
-def _twist_matrix(twist: np.ndarray) -> np.ndarray:
+def twist_matrix(twist: np.ndarray) -> np.ndarray:
+    """The rigid motion (4, 4) of a small twist (rotation vector, translation), applied on the right."""
     step = np.eye(4)
-    step[:3, :3] = cv2.Rodrigues(np.ascontiguousarray(twist[:3]))[0]
+    step[:3, :3] = cv2.Rodrigues(np.ascontiguousarray(twist[:3], np.float64))[0]
     step[:3, 3] = twist[3:]
     return step
 
@@ -186,7 +190,7 @@ def blind_photometric_step(previous_gray: np.ndarray, current_gray: np.ndarray, 
         cur_values = _bilinear(cur_image, (cols + 0.5) * scale - 0.5, (rows + 0.5) * scale - 0.5)
         height, width = prev_image.shape
         for _ in range(iterations):
-            transform = start @ _twist_matrix(blind @ coefficients)
+            transform = start @ twist_matrix(blind @ coefficients)
             rotation, translation = transform[:3, :3], transform[:3, 3]
             points_p = points_c @ rotation.T + translation
             zp = points_p[:, 2]
@@ -233,4 +237,4 @@ def blind_photometric_step(previous_gray: np.ndarray, current_gray: np.ndarray, 
             sigma[k] = spread / np.sqrt(max(information, 1e-30))
     pinned = vectors[:, sigma < sigma_m]
     coefficients = pinned @ (pinned.T @ coefficients)  # the poorly pinned directions keep the start's motion
-    return BlindStep(start @ _twist_matrix(blind @ coefficients), int(pinned.shape[1]), sigma)
+    return BlindStep(start @ twist_matrix(blind @ coefficients), int(pinned.shape[1]), sigma)

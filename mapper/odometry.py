@@ -161,6 +161,7 @@ class RGBDOdometry:
         values, vectors = np.linalg.eigh(information)
         blind = vectors[:, values < self.config.degenerate_eigenvalue]
         gate = self.config.max_accel_m_s2 * self._dt ** 2
+
         def measure(begin: np.ndarray):
             return blind_photometric_step(previous_gray, gray, depth, self._camera_matrix, begin, blind,
                                           depth_max_m=self.config.depth_max_m, sigma_m=self.config.photometric_sigma_m)

@@ -23,6 +23,7 @@ blank wall's are left to the prediction.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import cv2
@@ -67,6 +68,7 @@ def image_noise(gray: np.ndarray) -> float:
     return float(np.sqrt(np.pi / 2.0) * np.mean(np.abs(response)) / 6.0)
 
 
+@functools.lru_cache(maxsize=8)
 def _gradient_gain(blur_px: float) -> float:
     """Standard deviation of one gradient component (blur, then Sobel / 8) per unit of white image noise."""
     impulse = np.zeros((41, 41), np.float32)

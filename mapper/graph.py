@@ -1,23 +1,27 @@
 """The factor graph: keyframe poses and wall planes, optimized incrementally with iSAM2.
 
 Variables: ``X(k)`` a Pose3 per keyframe (world_from_camera), ``W(j)`` an
-OrientedPlane3 per wall landmark, ``F(0)`` the floor's OrientedPlane3.
+OrientedPlane3 per wall landmark. The floor is a known plane (z = 0 in a
+mapping run, where the first keyframe's floor defines the world), so it is
+not a variable: each keyframe's floor is a unary factor on its pose
+(:meth:`WallGraph._floor_factor`).
 Factors:
 
 - a prior on the first keyframe (it defines the world frame: z up, x and y
   along its Manhattan axes, the floor at z = 0);
 - ``BetweenFactorPose3`` from odometry between consecutive keyframes;
-- ``OrientedPlane3Factor`` for every wall a keyframe's parse found, and for
-  its floor, Huber-weighted: GTSAM 4.3's Python binding of this factor takes
-  only a Gaussian noise model (``noiseModel.Robust`` is refused), so the Huber
+- the floor a keyframe's parse found: its tilt and height, Huber-weighted;
+- ``OrientedPlane3Factor`` for every wall a keyframe's parse found,
+  Huber-weighted: GTSAM 4.3's Python binding of this factor takes only a
+  Gaussian noise model (``noiseModel.Robust`` is refused), so the Huber
   weight is applied when the factor is added, from its residual under the
   current estimate (sigma / sqrt(w), w = k / |whitened residual| beyond k);
   a wrong association thus pulls with a bounded force. Association gating
   (``mapper.association``) keeps most wrong matches out in the first place;
 - the Manhattan structure as ``OrientedPlane3DirectionPrior``: each wall's
-  normal along its world axis, the floor's along z. Walls measured in a
-  keyframe thus fix that keyframe's yaw and tilt absolutely, which is what
-  corrects odometry drift.
+  normal along its world axis (the floor's is z by construction). Walls measured in a
+  keyframe thus fix that keyframe's yaw absolutely (its floor, its tilt),
+  which is what corrects odometry drift.
 
 GTSAM writes a plane as n . x + d = 0; the parser as n . x = d. A landmark
 seen once still has its three degrees of freedom fixed (one measurement of
@@ -51,7 +55,9 @@ class WallGraph:
         self._isam = gtsam.ISAM2(params)
         self._keyframes: list[int] = []
         self._walls: set[int] = set()
-        self._floor = False
+        self._floor_z: float | None = None  # the floor's height in the world: where the first keyframe saw it
+        self._last_tie: dict[int, tuple[np.ndarray, int]] = {}  # wall j: where, and at which keyframe, last measured
+        self.thinned = 0  # wall measurements left out of the graph (GraphConfig.tie_spacing_m)
         self.update_ms: list[float] = []  # iSAM2 update per keyframe
         self.estimate_ms: list[float] = []  # the back-substitution after it (iSAM2's wildfire: the changed part only)
         self.journal: list[tuple[str, tuple]] = []
@@ -78,10 +84,6 @@ class WallGraph:
     @staticmethod
     def _w(j: int) -> int:
         return _gtsam().symbol("w", j)
-
-    @staticmethod
-    def _f() -> int:
-        return _gtsam().symbol("f", 0)
 
     # -- noise models ---------------------------------------------------------------------------
     def _huber(self, sigmas: np.ndarray, measured: np.ndarray, pose, key: int):
@@ -161,24 +163,19 @@ class WallGraph:
                                                gtsam.Pose3(np.asarray(previous_from_camera, np.float64)), noise))
         if floor_c is not None:
             normal, d = floor_c
-            if not self._floor:
-                values.insert(self._f(), _plane_to_world(pose, normal, d))
-                graph.add(gtsam.OrientedPlane3DirectionPrior(self._f(), np.array([0.0, 0.0, 1.0, 0.0]),
-                                                             gtsam.noiseModel.Isotropic.Sigma(2, c.manhattan_rad)))
-                self._floor = True
-            measured = np.r_[normal, -d]
-            noise = self._huber(np.array([c.floor_normal_rad, c.floor_normal_rad, c.floor_distance_m]), measured,
-                                pose, self._f())
-            graph.add(gtsam.OrientedPlane3Factor(measured, noise, self._x(k), self._f()))
-        elif self._floor and eye_height_m is not None and c.eye_height_m > 0:
+            if self._floor_z is None:
+                self._floor_z = float(world_from_camera_guess[2][3]) + float(d)
+            graph.add(self._floor_factor(k, pose, normal, -float(d), c.floor_normal_rad, c.floor_distance_m))
+        elif self._floor_z is not None and eye_height_m is not None and c.eye_height_m > 0:
             # No floor in view (a blank wall, a window): the camera is still carried at about the usual height,
             # which keeps a drifting odometry from sinking it through the floor. Up in the camera frame is taken
             # from the guess, so only the distance to the floor is constrained.
             up_c = pose.rotation().matrix().T @ np.array([0.0, 0.0, 1.0])
-            measured = np.r_[up_c, eye_height_m]
-            noise = gtsam.noiseModel.Diagonal.Sigmas(np.array([1.0, 1.0, c.eye_height_m]))
-            graph.add(gtsam.OrientedPlane3Factor(measured, noise, self._x(k), self._f()))
+            graph.add(self._floor_factor(k, pose, up_c, eye_height_m, _FREE, c.eye_height_m, robust=False))
         for j, axis_w, normal, d in walls:
+            if not self._measures_anew(j, pose):
+                self.thinned += 1
+                continue
             if j not in self._walls and not values.exists(self._w(j)):
                 # Start the landmark on its Manhattan axis, at the measured offset (GTSAM's d = -offset).
                 offset = _offset_along(_plane_to_world(pose, normal, d), axis_w)
@@ -195,6 +192,24 @@ class WallGraph:
         self._keyframes.append(k)
         self._walls.update(j for j, *_ in walls)
 
+    def _measures_anew(self, j: int, pose) -> bool:
+        """Whether this keyframe's measurement of wall ``j`` goes in the graph (``GraphConfig.tie_*``).
+
+        Yes for a new wall, and once the camera has moved ``tie_spacing_m``
+        since the wall's last factor, or ``tie_keyframes`` keyframes have
+        passed (a later pass along the same wall); the pose is the keyframe's
+        guess. The factors on a wall thus grow with the path along which it
+        was seen, not with the keyframes that saw it.
+        """
+        c = self.config
+        position = np.asarray(pose.translation(), np.float64)
+        last = self._last_tie.get(j)
+        if last is not None and c.tie_spacing_m > 0 and np.linalg.norm(position - last[0]) < c.tie_spacing_m \
+                and len(self._keyframes) - last[1] < c.tie_keyframes:
+            return False
+        self._last_tie[j] = (position, len(self._keyframes))
+        return True
+
     def tie(self, k: int, j: int, normal_c: np.ndarray, d: float) -> None:
         """Add keyframe ``k``'s measurement of a wall (n . x = d, camera frame) to landmark ``j`` as well.
 
@@ -207,6 +222,52 @@ class WallGraph:
         graph = gtsam.NonlinearFactorGraph()
         graph.add(self._wall_factor(k, j, normal_c, d, self._isam.calculateEstimatePose3(self._x(k))))
         self._isam.update(graph, gtsam.Values())
+
+    def _floor_factor(self, k: int, pose, normal_c: np.ndarray, height_m: float, normal_sigma_rad: float,
+                      height_sigma_m: float, robust: bool = True):
+        """Keyframe ``k`` sees the floor with up ``normal_c`` (camera frame), ``height_m`` below the camera.
+
+        A unary factor on the pose: what the floor fixes is the camera's tilt
+        (two rotation directions) and its height, and nothing else. It is a
+        ``PriorFactorPose3`` on the pose that satisfies the measurement (the
+        guess tilted onto it, at the measured height), whose square-root
+        information weighs only those three directions; the other three
+        (turning about up, moving across it) carry ``_FREE`` sigmas. Both
+        keep this exact for any yaw and horizontal position: a pose that
+        differs from the mean by those alone has its error in their span.
+
+        The floor is a unary factor, not a plane landmark every keyframe sees,
+        because such a landmark joins every keyframe of the map: the root of
+        iSAM2's Bayes tree then holds it, every update's back-substitution
+        reaches the whole tree, and the update time grows with the map
+        (0.1 -> 2.2 ms over 100 -> 1,000 keyframes).
+        The floor is the world's horizontal plane at the height the first
+        keyframe that saw it gave it (z = 0 in a mapping run: the first
+        keyframe defines the world), so there is nothing to estimate about it.
+        """
+        gtsam = _gtsam()
+        rotation = pose.rotation().matrix()
+        translation = np.asarray(pose.translation(), np.float64)
+        up_c = rotation.T @ np.array([0.0, 0.0, 1.0])
+        normal = np.asarray(normal_c, np.float64) / np.linalg.norm(normal_c)
+        # R* = R delta with R*^T z = normal: delta turns normal onto up_c.
+        axis = np.cross(normal, up_c)
+        angle = float(np.arctan2(np.linalg.norm(axis), normal @ up_c))
+        delta = gtsam.Rot3.Expmap(axis / np.linalg.norm(axis) * angle) if angle > 1e-12 else gtsam.Rot3()
+        mean = gtsam.Pose3(gtsam.Rot3(rotation).compose(delta), np.r_[translation[:2], self._floor_z + height_m])
+        sigmas = np.array([normal_sigma_rad, normal_sigma_rad, height_sigma_m])
+        if robust and self.config.huber_k > 0:
+            whitened = float(np.hypot(angle / normal_sigma_rad, (translation[2] - mean.z()) / height_sigma_m))
+            if whitened > self.config.huber_k:
+                sigmas = sigmas * np.sqrt(whitened / self.config.huber_k)
+        # Pose3's tangent is [rotation, translation], both in the camera frame, where up is ``normal``.
+        side = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
+        side /= np.linalg.norm(side)
+        across = np.cross(normal, side)
+        rows = np.zeros((6, 6))
+        rows[0, :3], rows[1, :3], rows[2, 3:] = side / sigmas[0], across / sigmas[1], normal / sigmas[2]
+        rows[3, :3], rows[4, 3:], rows[5, 3:] = normal / _FREE, side / _FREE, across / _FREE
+        return gtsam.PriorFactorPose3(self._x(k), mean, gtsam.noiseModel.Gaussian.SqrtInformation(rows))
 
     def _wall_factor(self, k: int, j: int, normal_c: np.ndarray, d: float, pose):
         """OrientedPlane3Factor of keyframe ``k`` seeing wall ``j`` as n . x = d (camera frame), Huber-weighted."""
@@ -237,14 +298,16 @@ class WallGraph:
         return plane.normal().point3(), -float(plane.distance())
 
     def floor(self) -> tuple[np.ndarray, float] | None:
-        if not self._floor:
-            return None
-        plane = self._plane(self._f())
-        return plane.normal().point3(), -float(plane.distance())
+        """The floor, n . x = o (n is z), once a keyframe has seen it, else None."""
+        return None if self._floor_z is None else (np.array([0.0, 0.0, 1.0]), self._floor_z)
 
     @property
     def keyframes(self) -> list[int]:
         return list(self._keyframes)
+
+
+_FREE = 1e3
+"""Sigma of a direction a factor does not measure (rad or m): its information, 1e-6, is nothing."""
 
 
 def _frozen_copy(value):

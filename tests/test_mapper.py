@@ -660,6 +660,53 @@ def test_a_keyframe_without_floor_is_held_near_the_usual_camera_height():
     assert abs(off.pose(1)[2, 3] - 0.8) < 0.05
 
 
+def test_the_floor_places_a_keyframes_tilt_and_height_and_leaves_its_heading_and_position_alone():
+    """The floor is a unary factor on the pose: 3 of its 6 directions. The (loose) link puts a keyframe
+    tilted 4 deg and 0.3 m too high; its floor takes the tilt and the height out. The heading and the
+    horizontal position stay the link's, though the guess the floor factor is built at is 10 deg and
+    0.5 m away from them."""
+    graph = WallGraph(GraphConfig())
+    first = pose(0.0, 1.0, 1.0, z=1.4)
+    up_c = np.linalg.inv(first)[:3, :3] @ np.array([0.0, 0.0, 1.0])
+    graph.add_keyframe(0, first, floor_c=(up_c, -1.4))
+    truth = pose(30.0, 2.0, 1.5, z=1.4)
+    linked = truth.copy()
+    linked[:3, :3] = Rotation.from_euler("x", 4.0, degrees=True).as_matrix() @ linked[:3, :3]
+    linked[2, 3] += 0.3
+    guess = pose(40.0, 2.5, 1.5, z=1.7)
+    truth_up_c = np.linalg.inv(truth)[:3, :3] @ np.array([0.0, 0.0, 1.0])
+    graph.add_keyframe(1, guess, 0, np.linalg.inv(first) @ linked, False, floor_c=(truth_up_c, -1.4))
+    placed = graph.pose(1)
+    assert abs(placed[2, 3] - 1.4) < 0.01 and np.allclose(placed[:2, 3], linked[:2, 3], atol=0.01)
+    assert np.degrees(np.arccos(np.clip(placed[:3, 2] @ truth[:3, 2], -1, 1))) < 0.5  # the view axis: untilted
+    normal, offset = graph.floor()
+    assert np.allclose(normal, [0.0, 0.0, 1.0]) and abs(offset) < 1e-9
+
+
+def test_a_wall_measured_again_from_nearly_the_same_place_enters_the_graph_only_once_the_camera_moved():
+    """60 keyframes 5 cm apart along a room: each wall gets a factor per 0.3 m of path (and one at least
+    every 30 keyframes), not one per keyframe; the poses and walls come out as with every factor."""
+    def run(spacing_m):
+        graph = WallGraph(GraphConfig(wall_distance_m=0.03, tie_spacing_m=spacing_m))
+        truth = [pose(10.0, 2.0 + 0.05 * k, 2.0) for k in range(60)]
+        for k, world_from_camera in enumerate(truth):
+            up_c = np.linalg.inv(world_from_camera)[:3, :3] @ np.array([0.0, 0.0, 1.0])
+            between = None if not k else np.linalg.inv(truth[k - 1]) @ world_from_camera
+            graph.add_keyframe(k, world_from_camera, k - 1 if k else None, between, True,
+                               floor_c=(up_c, -world_from_camera[2, 3]), walls=observe_walls(world_from_camera))
+        return graph, truth
+
+    thinned, truth = run(0.3)
+    every, _ = run(0.0)
+    walls = len(ROOM)
+    kept_per_wall = 60 - thinned.thinned / walls
+    assert every.thinned == 0 and 8 <= kept_per_wall <= 11  # 3 m of path: a factor per 0.3 m
+    for k in range(60):
+        assert np.linalg.norm(thinned.pose(k)[:3, 3] - truth[k][:3, 3]) < 0.01
+    for j in range(walls):
+        assert abs(thinned.wall(j)[1] - every.wall(j)[1]) < 0.01
+
+
 def test_two_landmarks_that_converge_onto_one_wall_are_merged():
     from mapper.config import MapperConfig
     from mapper.session import _merge_converged

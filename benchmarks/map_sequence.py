@@ -141,7 +141,10 @@ def main() -> None:
         "frames_per_s": round(len(result.frame_indices) / seconds, 2),
         "median_ms": {k: round(float(np.median(v)), 2) for k, v in result.timings_ms.items() if v},
         "isam2_update_ms_at_keyframes": {str(n): around(n) for n in (100, 500, 1000)},
+        "isam2_update_ms_per_100_keyframes": [round(float(np.median(updates[n:n + 100])), 3)
+                                              for n in range(0, len(updates) - 99, 100)],
         "estimate_ms_at_keyframes": {str(n): around(n, result.timings_ms["graph_estimate"]) for n in (100, 500, 1000)},
+        "graph": dict(result.graph_size),
         "parse_workers": args.workers,
         "rss_mb_at_frames": {k: {"mapping": v[0], "worker": v[1]} for k, v in rss_at.items()},
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
@@ -157,6 +160,9 @@ def main() -> None:
     print("  iSAM2 update at 100 / 500 / 1000 keyframes: "
           + " / ".join(str(v) for v in record["isam2_update_ms_at_keyframes"].values()) + " ms; the back-"
           "substitution after it " + " / ".join(str(v) for v in record["estimate_ms_at_keyframes"].values()) + " ms")
+    print("  iSAM2 update, median of each 100 keyframes: "
+          + " ".join(f"{v:.2f}" for v in record["isam2_update_ms_per_100_keyframes"]) + " ms")
+    print(f"  graph: {record['graph']}")
     for n, v in record["rss_mb_at_frames"].items():
         print(f"  memory at {n:>5} frames: {v['mapping']:.0f} MB (mapping), {v['worker']:.0f} MB (parse worker)")
     print(f"  peak memory {record['peak_rss_mb']:.0f} MB (mapping), {record['peak_rss_worker_mb']:.0f} MB (largest child)")

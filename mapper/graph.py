@@ -58,6 +58,7 @@ class WallGraph:
         self._floor_z: float | None = None  # the floor's height in the world: where the first keyframe saw it
         self._last_tie: dict[int, tuple[np.ndarray, int]] = {}  # wall j: where, and at which keyframe, last measured
         self.thinned = 0  # wall measurements left out of the graph (GraphConfig.tie_spacing_m)
+        self.wall_factors = 0  # wall measurements in it
         self.update_ms: list[float] = []  # iSAM2 update per keyframe
         self.estimate_ms: list[float] = []  # the back-substitution after it (iSAM2's wildfire: the changed part only)
         self.journal: list[tuple[str, tuple]] = []
@@ -183,6 +184,7 @@ class WallGraph:
                 graph.add(gtsam.OrientedPlane3DirectionPrior(self._w(j), np.r_[axis_w, 0.0],
                                                              gtsam.noiseModel.Isotropic.Sigma(2, c.manhattan_rad)))
             graph.add(self._wall_factor(k, j, normal, d, pose))
+            self.wall_factors += 1
         started = time.perf_counter()
         self._isam.update(graph, values)
         updated = time.perf_counter()
@@ -221,6 +223,7 @@ class WallGraph:
         gtsam = _gtsam()
         graph = gtsam.NonlinearFactorGraph()
         graph.add(self._wall_factor(k, j, normal_c, d, self._isam.calculateEstimatePose3(self._x(k))))
+        self.wall_factors += 1
         self._isam.update(graph, gtsam.Values())
 
     def _floor_factor(self, k: int, pose, normal_c: np.ndarray, height_m: float, normal_sigma_rad: float,

@@ -71,6 +71,9 @@ class MapResult:
     """Frames whose motion along directions depth could not see was measured on the image's texture
     ('photometric'), and frames that kept the prediction's motion after two aligners disagreed with it
     ('coasted'); empty with ground-truth poses."""
+    graph_size: dict = field(default_factory=dict)
+    """The factor graph's size: wall measurements in it ('wall_factors') and those left out because the
+    same wall was measured from nearly the same place just before ('wall_measurements_thinned')."""
 
 
 def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", every: int = 1,
@@ -303,9 +306,11 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     timings["graph_update"] = list(graph.update_ms)
     timings["graph_estimate"] = list(graph.estimate_ms)
     tracking = {"photometric": odometry.photometric, "coasted": odometry.coasted} if odometry is not None else {}
+    graph_size = {"keyframes": len(graph.keyframes), "wall_factors": graph.wall_factors,
+                  "wall_measurements_thinned": graph.thinned}
     return MapResult(plan, plan_odometry, frame_indices, np.array(stamps), np.array(world_poses),
                      np.array(odometry_world), keyframes, len(landmarks), lost, failures, timings, corrections,
-                     tracking)
+                     tracking, graph_size)
 
 
 def frame_poses(frame_indices: list[int], anchors: list, odometry_poses: list[np.ndarray],

@@ -75,8 +75,10 @@ def test_a_local_cluster_maps_two_sequences_and_reports_the_broken_one(sequences
         assert row["ate_rmse_m"] < 0.1 and 0 <= row["wall_f1"] <= 1 and row["room_mean_iou"] is not None
         for output in ("floorplan.json", "floorplan.svg", "trajectory.txt", "summary.json", "eval.json"):
             assert (out / name / output).is_file(), (name, output)
-        tracking = json.loads((out / name / "summary.json").read_text())["tracking"]
+        summary = json.loads((out / name / "summary.json").read_text())
+        tracking = summary["tracking"]
         assert set(tracking) == {"photometric", "coasted"} and 0 <= tracking["photometric"] <= 30
+        assert summary["graph"]["wall_factors"] > 0 and summary["graph"]["keyframes"] == summary["keyframes"]
     broken = rows["broken"]
     assert broken["status"] == "failed" and broken["frames"] is None
     assert "no readable frame" in broken["error"] and "truncated PNG" in broken["error"]

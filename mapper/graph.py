@@ -176,6 +176,8 @@ class WallGraph:
         for j, axis_w, normal, d in walls:
             if not self._measures_anew(j, pose):
                 self.thinned += 1
+                if c.thinned_direction:
+                    graph.add(self._direction_factor(k, pose, normal, axis_w))
                 continue
             if j not in self._walls and not values.exists(self._w(j)):
                 # Start the landmark on its Manhattan axis, at the measured offset (GTSAM's d = -offset).
@@ -248,29 +250,59 @@ class WallGraph:
         keyframe that saw it gave it (z = 0 in a mapping run: the first
         keyframe defines the world), so there is nothing to estimate about it.
         """
-        gtsam = _gtsam()
-        rotation = pose.rotation().matrix()
         translation = np.asarray(pose.translation(), np.float64)
-        up_c = rotation.T @ np.array([0.0, 0.0, 1.0])
         normal = np.asarray(normal_c, np.float64) / np.linalg.norm(normal_c)
-        # R* = R delta with R*^T z = normal: delta turns normal onto up_c.
-        axis = np.cross(normal, up_c)
-        angle = float(np.arctan2(np.linalg.norm(axis), normal @ up_c))
-        delta = gtsam.Rot3.Expmap(axis / np.linalg.norm(axis) * angle) if angle > 1e-12 else gtsam.Rot3()
-        mean = gtsam.Pose3(gtsam.Rot3(rotation).compose(delta), np.r_[translation[:2], self._floor_z + height_m])
+        rotation, angle = _turned_onto(pose.rotation().matrix(), normal, np.array([0.0, 0.0, 1.0]))
+        mean = np.eye(4)
+        mean[:3, :3], mean[:3, 3] = rotation, (translation[0], translation[1], self._floor_z + height_m)
         sigmas = np.array([normal_sigma_rad, normal_sigma_rad, height_sigma_m])
         if robust and self.config.huber_k > 0:
-            whitened = float(np.hypot(angle / normal_sigma_rad, (translation[2] - mean.z()) / height_sigma_m))
-            if whitened > self.config.huber_k:
-                sigmas = sigmas * np.sqrt(whitened / self.config.huber_k)
+            sigmas = self._huber_scaled(sigmas, np.hypot(angle / normal_sigma_rad,
+                                                         (translation[2] - mean[2, 3]) / height_sigma_m))
         # Pose3's tangent is [rotation, translation], both in the camera frame, where up is ``normal``.
-        side = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
-        side /= np.linalg.norm(side)
-        across = np.cross(normal, side)
-        rows = np.zeros((6, 6))
-        rows[0, :3], rows[1, :3], rows[2, 3:] = side / sigmas[0], across / sigmas[1], normal / sigmas[2]
-        rows[3, :3], rows[4, 3:], rows[5, 3:] = normal / _FREE, side / _FREE, across / _FREE
-        return gtsam.PriorFactorPose3(self._x(k), mean, gtsam.noiseModel.Gaussian.SqrtInformation(rows))
+        side, across = _perpendiculars(normal)
+        return self._partial_prior(k, mean, [np.r_[side, 0, 0, 0], np.r_[across, 0, 0, 0], np.r_[0, 0, 0, normal]],
+                                   sigmas)
+
+    def _direction_factor(self, k: int, pose, normal_c: np.ndarray, axis_w: np.ndarray):
+        """Keyframe ``k`` sees a wall along world axis ``axis_w`` with normal ``normal_c`` (camera frame).
+
+        The measurement's direction only, as a unary factor on the pose's
+        rotation (the two directions that turn ``normal_c``; :meth:`_floor_factor`
+        explains the form): what a thinned wall measurement
+        (``GraphConfig.tie_spacing_m``) still gives, for it is what holds the
+        camera's heading while it turns on the spot. The wall's offset, which
+        would join the pose to the landmark, is left out.
+        """
+        normal = np.asarray(normal_c, np.float64) / np.linalg.norm(normal_c)
+        turned = pose.rotation().matrix() @ normal
+        target = np.asarray(axis_w, np.float64) * (1.0 if turned @ axis_w >= 0 else -1.0)
+        rotation, angle = _turned_onto(pose.rotation().matrix(), normal, target)
+        mean = np.eye(4)
+        mean[:3, :3], mean[:3, 3] = rotation, np.asarray(pose.translation(), np.float64)
+        sigma = self.config.wall_normal_rad
+        sigmas = self._huber_scaled(np.array([sigma, sigma]), angle / sigma)
+        side, across = _perpendiculars(normal)
+        return self._partial_prior(k, mean, [np.r_[side, 0, 0, 0], np.r_[across, 0, 0, 0]], sigmas)
+
+    def _huber_scaled(self, sigmas: np.ndarray, whitened: float) -> np.ndarray:
+        """``sigmas`` widened by the Huber weight of a residual of ``whitened`` sigmas."""
+        k = self.config.huber_k
+        return sigmas * np.sqrt(whitened / k) if k > 0 and whitened > k else sigmas
+
+    def _partial_prior(self, k: int, mean: np.ndarray, directions: list[np.ndarray], sigmas: np.ndarray):
+        """A PriorFactorPose3 on keyframe ``k`` at ``mean`` (4, 4) that weighs only ``directions``.
+
+        ``directions``: orthonormal (6,) vectors of Pose3's tangent, [rotation,
+        translation] in the camera frame, each with its sigma; the rest of the
+        tangent gets ``_FREE`` sigmas (no information, but a square root
+        information matrix of full rank).
+        """
+        gtsam = _gtsam()
+        measured = np.array(directions, np.float64)
+        rest = np.linalg.svd(measured, full_matrices=True)[2][len(directions):]  # the orthogonal complement
+        rows = np.vstack([measured / np.asarray(sigmas, np.float64)[:, None], rest / _FREE])
+        return gtsam.PriorFactorPose3(self._x(k), gtsam.Pose3(mean), gtsam.noiseModel.Gaussian.SqrtInformation(rows))
 
     def _wall_factor(self, k: int, j: int, normal_c: np.ndarray, d: float, pose):
         """OrientedPlane3Factor of keyframe ``k`` seeing wall ``j`` as n . x = d (camera frame), Huber-weighted."""
@@ -311,6 +343,26 @@ class WallGraph:
 
 _FREE = 1e3
 """Sigma of a direction a factor does not measure (rad or m): its information, 1e-6, is nothing."""
+
+
+def _turned_onto(rotation: np.ndarray, vector_c: np.ndarray, target_w: np.ndarray) -> tuple[np.ndarray, float]:
+    """The rotation nearest ``rotation`` (world_from_camera) that takes ``vector_c`` onto ``target_w``, and
+    the angle it turned (rad): ``rotation`` times the smallest turn, in the camera frame, of ``vector_c``
+    onto ``rotation.T @ target_w``."""
+    gtsam = _gtsam()
+    wanted_c = rotation.T @ target_w
+    axis = np.cross(vector_c, wanted_c)
+    angle = float(np.arctan2(np.linalg.norm(axis), vector_c @ wanted_c))
+    if angle < 1e-12:
+        return rotation, angle
+    return rotation @ gtsam.Rot3.Expmap(axis / np.linalg.norm(axis) * angle).matrix(), angle
+
+
+def _perpendiculars(vector: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors that make an orthonormal basis with the unit ``vector``."""
+    side = np.cross(vector, [1.0, 0.0, 0.0] if abs(vector[0]) < 0.9 else [0.0, 1.0, 0.0])
+    side /= np.linalg.norm(side)
+    return side, np.cross(vector, side)
 
 
 def _frozen_copy(value):

@@ -707,6 +707,32 @@ def test_a_wall_measured_again_from_nearly_the_same_place_enters_the_graph_only_
         assert abs(thinned.wall(j)[1] - every.wall(j)[1]) < 0.01
 
 
+def test_a_camera_turning_on_the_spot_keeps_its_heading_from_walls_whose_measurements_were_thinned():
+    """12 keyframes turning 15 deg each on the spot, odometry over-turning 1.5 deg a step: the walls'
+    measurements after the first are thinned (no travel), yet their normals still hold the heading, as
+    well as every measurement in the graph does (2.2 deg at the newest keyframe, against 16 without)."""
+    drift = np.eye(4)
+    drift[:3, :3] = Rotation.from_euler("y", 1.5, degrees=True).as_matrix()  # camera y is down: a yaw error
+
+    def last_heading_error_deg(thinned_direction, spacing_m=0.3):
+        graph = WallGraph(GraphConfig(thinned_direction=thinned_direction, tie_spacing_m=spacing_m))
+        truth = [pose(15.0 * k, 3.0, 2.0) for k in range(12)]
+        for k, world_from_camera in enumerate(truth):
+            up_c = np.linalg.inv(world_from_camera)[:3, :3] @ np.array([0.0, 0.0, 1.0])
+            between = None if not k else np.linalg.inv(truth[k - 1]) @ world_from_camera @ drift
+            guess = world_from_camera if not k else graph.pose(k - 1) @ between
+            graph.add_keyframe(k, guess, k - 1 if k else None, between, True,
+                               floor_c=(up_c, -world_from_camera[2, 3]), walls=observe_walls(world_from_camera))
+        assert graph.thinned == (11 * len(ROOM) if spacing_m else 0)
+        view, true_view = graph.pose(11)[:3, 2], truth[11][:3, 2]
+        return float(np.degrees(np.arccos(np.clip(view[:2] @ true_view[:2] / np.linalg.norm(view[:2])
+                                                  / np.linalg.norm(true_view[:2]), -1, 1))))
+
+    every = last_heading_error_deg(False, 0.0)
+    assert every < 3.0 and abs(last_heading_error_deg(True) - every) < 0.5
+    assert last_heading_error_deg(False) > 10.0
+
+
 def test_two_landmarks_that_converge_onto_one_wall_are_merged():
     from mapper.config import MapperConfig
     from mapper.session import _merge_converged

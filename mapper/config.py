@@ -245,6 +245,10 @@ class GraphConfig:
     every factor on a wall makes each later update that touches it slower (iSAM2 re-gathers them all)."""
     tie_keyframes: int = 30
     """... or this many keyframes have passed (a later pass along the same stretch of wall)."""
+    thinned_offset: bool = True
+    """A measurement left out still adds its offset to the wall's latest factor (the keyframe it joins is
+    within tie_spacing_m): that factor measures the mean offset, its sigma over sqrt(count), and replaces
+    the one before. The wall keeps the information of every measurement without a factor for each."""
     thinned_direction: bool = True
     """A measurement left out still holds the keyframe's heading: its normal goes in as a factor on the
     pose's rotation alone (wall_normal_rad), which joins no landmark (a camera turning on the spot)."""

@@ -32,6 +32,7 @@ indeterminate system from a wall seen by one keyframe only.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -56,7 +57,7 @@ class WallGraph:
         self._keyframes: list[int] = []
         self._walls: set[int] = set()
         self._floor_z: float | None = None  # the floor's height in the world: where the first keyframe saw it
-        self._last_tie: dict[int, tuple[np.ndarray, int]] = {}  # wall j: where, and at which keyframe, last measured
+        self._anchors: dict[int, _Anchor] = {}  # wall j: its latest factor, which nearby measurements join
         self.thinned = 0  # wall measurements left out of the graph (GraphConfig.tie_spacing_m)
         self.wall_factors = 0  # wall measurements in it
         self.update_ms: list[float] = []  # iSAM2 update per keyframe
@@ -173,11 +174,24 @@ class WallGraph:
             # from the guess, so only the distance to the floor is constrained.
             up_c = pose.rotation().matrix().T @ np.array([0.0, 0.0, 1.0])
             graph.add(self._floor_factor(k, pose, up_c, eye_height_m, _FREE, c.eye_height_m, robust=False))
+        removed, anchored = [], []  # factors the update replaces; (position in graph, wall) of anchor factors
         for j, axis_w, normal, d in walls:
-            if not self._measures_anew(j, pose):
+            anchor = self._anchors.get(j)
+            if anchor is not None and self._near(anchor, pose):
                 self.thinned += 1
                 if c.thinned_direction:
                     graph.add(self._direction_factor(k, pose, normal, axis_w))
+                if c.thinned_offset and anchor.index is not None:
+                    # The plane seen from here, in the anchor keyframe's frame (x_a = R x + t): n_a . x_a = d + n_a . t.
+                    anchor_pose = self._isam.calculateEstimatePose3(self._x(anchor.k))
+                    anchor_from_camera = anchor_pose.between(pose)
+                    normal_a = anchor_from_camera.rotation().matrix() @ np.asarray(normal, np.float64)
+                    anchor.offsets.append(float(d) + float(normal_a @ anchor_from_camera.translation()))
+                    removed.append(anchor.index)
+                    anchor.index = None
+                    graph.add(self._wall_factor(anchor.k, j, anchor.normal_c, float(np.mean(anchor.offsets)),
+                                                anchor_pose, len(anchor.offsets)))
+                    anchored.append((graph.size() - 1, j))
                 continue
             if j not in self._walls and not values.exists(self._w(j)):
                 # Start the landmark on its Manhattan axis, at the measured offset (GTSAM's d = -offset).
@@ -185,34 +199,34 @@ class WallGraph:
                 values.insert(self._w(j), gtsam.OrientedPlane3(gtsam.Unit3(np.asarray(axis_w, np.float64)), -offset))
                 graph.add(gtsam.OrientedPlane3DirectionPrior(self._w(j), np.r_[axis_w, 0.0],
                                                              gtsam.noiseModel.Isotropic.Sigma(2, c.manhattan_rad)))
+            self._anchors[j] = _Anchor(k, np.asarray(pose.translation(), np.float64), len(self._keyframes),
+                                       np.array(normal, np.float64), [float(d)])
             graph.add(self._wall_factor(k, j, normal, d, pose))
+            anchored.append((graph.size() - 1, j))
             self.wall_factors += 1
         started = time.perf_counter()
-        self._isam.update(graph, values)
+        result = self._isam.update(graph, values, removed)
         updated = time.perf_counter()
         self._isam.getDelta()  # back-substitution where the update changed something; estimates are read per key
+        indices = result.getNewFactorsIndices()
+        for position, j in anchored:
+            self._anchors[j].index = int(indices[position])
         self.update_ms.append(1000.0 * (updated - started))
         self.estimate_ms.append(1000.0 * (time.perf_counter() - updated))
         self._keyframes.append(k)
         self._walls.update(j for j, *_ in walls)
 
-    def _measures_anew(self, j: int, pose) -> bool:
-        """Whether this keyframe's measurement of wall ``j`` goes in the graph (``GraphConfig.tie_*``).
+    def _near(self, anchor: "_Anchor", pose) -> bool:
+        """Whether a measurement from ``pose`` (the keyframe's guess) is thinned onto ``anchor``.
 
-        Yes for a new wall, and once the camera has moved ``tie_spacing_m``
-        since the wall's last factor, or ``tie_keyframes`` keyframes have
-        passed (a later pass along the same wall); the pose is the keyframe's
-        guess. The factors on a wall thus grow with the path along which it
-        was seen, not with the keyframes that saw it.
+        Yes while the camera is within ``tie_spacing_m`` of the anchor keyframe
+        and fewer than ``tie_keyframes`` keyframes have passed since it. The
+        factors on a wall thus grow with the path along which it was seen, not
+        with the keyframes that saw it.
         """
         c = self.config
-        position = np.asarray(pose.translation(), np.float64)
-        last = self._last_tie.get(j)
-        if last is not None and c.tie_spacing_m > 0 and np.linalg.norm(position - last[0]) < c.tie_spacing_m \
-                and len(self._keyframes) - last[1] < c.tie_keyframes:
-            return False
-        self._last_tie[j] = (position, len(self._keyframes))
-        return True
+        return c.tie_spacing_m > 0 and len(self._keyframes) - anchor.keyframes < c.tie_keyframes and \
+            float(np.linalg.norm(np.asarray(pose.translation(), np.float64) - anchor.position)) < c.tie_spacing_m
 
     def tie(self, k: int, j: int, normal_c: np.ndarray, d: float) -> None:
         """Add keyframe ``k``'s measurement of a wall (n . x = d, camera frame) to landmark ``j`` as well.
@@ -304,10 +318,15 @@ class WallGraph:
         rows = np.vstack([measured / np.asarray(sigmas, np.float64)[:, None], rest / _FREE])
         return gtsam.PriorFactorPose3(self._x(k), gtsam.Pose3(mean), gtsam.noiseModel.Gaussian.SqrtInformation(rows))
 
-    def _wall_factor(self, k: int, j: int, normal_c: np.ndarray, d: float, pose):
-        """OrientedPlane3Factor of keyframe ``k`` seeing wall ``j`` as n . x = d (camera frame), Huber-weighted."""
+    def _wall_factor(self, k: int, j: int, normal_c: np.ndarray, d: float, pose, count: int = 1):
+        """OrientedPlane3Factor of keyframe ``k`` seeing wall ``j`` as n . x = d (camera frame), Huber-weighted.
+
+        ``count``: ``d`` is the mean of this many measurements (its sigma / sqrt(count)).
+        """
         measured = np.r_[np.asarray(normal_c, np.float64), -float(d)]
-        noise = self._huber(self._wall_sigmas(abs(d)), measured, pose, self._w(j))
+        sigmas = self._wall_sigmas(abs(d))
+        sigmas[2] /= np.sqrt(count)
+        noise = self._huber(sigmas, measured, pose, self._w(j))
         return _gtsam().OrientedPlane3Factor(measured, noise, self._x(k), self._w(j))
 
     # -- reading -------------------------------------------------------------------------------
@@ -339,6 +358,18 @@ class WallGraph:
     @property
     def keyframes(self) -> list[int]:
         return list(self._keyframes)
+
+
+@dataclass
+class _Anchor:
+    """A wall's latest factor: the keyframe it joins and the offsets pooled into it (``GraphConfig.tie_*``)."""
+
+    k: int
+    position: np.ndarray  # (3,) the keyframe's position when the factor was made, m
+    keyframes: int  # how many keyframes the graph had then
+    normal_c: np.ndarray  # (3,) the wall's normal as that keyframe measured it
+    offsets: list  # every offset pooled (that keyframe's own first), in its frame, m
+    index: int | None = None  # the factor's index in iSAM2 (None until the update that adds it)
 
 
 _FREE = 1e3

@@ -75,7 +75,7 @@ class WallGraph:
         """
         graph = cls(config)
         for name, args in journal:
-            {"add_keyframe": graph.add_keyframe, "tie": graph.tie}[name](*args)
+            {"add_keyframe": graph.add_keyframe, "tie": graph.tie, "settle": graph.settle}[name](*args)
         return graph
 
     # -- keys ---------------------------------------------------------------------------------
@@ -181,18 +181,14 @@ class WallGraph:
                 self.thinned += 1
                 if c.thinned_direction:
                     graph.add(self._direction_factor(k, pose, normal, axis_w))
-                if c.thinned_offset and anchor.index is not None:
+                if c.thinned_offset:
                     # The plane seen from here, in the anchor keyframe's frame (x_a = R x + t): n_a . x_a = d + n_a . t.
-                    anchor_pose = self._isam.calculateEstimatePose3(self._x(anchor.k))
-                    anchor_from_camera = anchor_pose.between(pose)
+                    anchor_from_camera = self._isam.calculateEstimatePose3(self._x(anchor.k)).between(pose)
                     normal_a = anchor_from_camera.rotation().matrix() @ np.asarray(normal, np.float64)
                     anchor.offsets.append(float(d) + float(normal_a @ anchor_from_camera.translation()))
-                    removed.append(anchor.index)
-                    anchor.index = None
-                    graph.add(self._wall_factor(anchor.k, j, anchor.normal_c, float(np.mean(anchor.offsets)),
-                                                anchor_pose, len(anchor.offsets)))
-                    anchored.append((graph.size() - 1, j))
                 continue
+            if anchor is not None:
+                self._pool(anchor, j, graph, removed)
             if j not in self._walls and not values.exists(self._w(j)):
                 # Start the landmark on its Manhattan axis, at the measured offset (GTSAM's d = -offset).
                 offset = _offset_along(_plane_to_world(pose, normal, d), axis_w)
@@ -215,6 +211,36 @@ class WallGraph:
         self.estimate_ms.append(1000.0 * (time.perf_counter() - updated))
         self._keyframes.append(k)
         self._walls.update(j for j, *_ in walls)
+
+    def _pool(self, anchor: "_Anchor", j: int, graph, removed: list) -> None:
+        """Replace ``anchor``'s factor by one measuring the mean of the offsets pooled into it (if any were).
+
+        Done when the wall gets its next anchor (or at :meth:`settle`), so the
+        wall is touched once per anchor, not once per measurement: the update
+        then stays as cheap as without pooling.
+        """
+        if len(anchor.offsets) <= anchor.pooled or anchor.index is None:
+            return
+        removed.append(anchor.index)
+        pose = self._isam.calculateEstimatePose3(self._x(anchor.k))
+        graph.add(self._wall_factor(anchor.k, j, anchor.normal_c, float(np.mean(anchor.offsets)), pose,
+                                    len(anchor.offsets)))
+        anchor.pooled, anchor.index = len(anchor.offsets), None  # retired: its new factor's index is not needed
+
+    def settle(self) -> None:
+        """Put every offset still waiting in an anchor into the graph (before the final estimates)."""
+        self.journal.append(("settle", ()))
+        gtsam = _gtsam()
+        graph, removed = gtsam.NonlinearFactorGraph(), []
+        anchored = []
+        for j, anchor in self._anchors.items():
+            if len(anchor.offsets) > anchor.pooled and anchor.index is not None:
+                self._pool(anchor, j, graph, removed)
+                anchored.append((graph.size() - 1, j))
+        if removed:
+            indices = self._isam.update(graph, gtsam.Values(), removed).getNewFactorsIndices()
+            for position, j in anchored:
+                self._anchors[j].index, self._anchors[j].pooled = int(indices[position]), len(self._anchors[j].offsets)
 
     def _near(self, anchor: "_Anchor", pose) -> bool:
         """Whether a measurement from ``pose`` (the keyframe's guess) is thinned onto ``anchor``.
@@ -370,6 +396,7 @@ class _Anchor:
     normal_c: np.ndarray  # (3,) the wall's normal as that keyframe measured it
     offsets: list  # every offset pooled (that keyframe's own first), in its frame, m
     index: int | None = None  # the factor's index in iSAM2 (None until the update that adds it)
+    pooled: int = 1  # how many of the offsets the factor in the graph measures
 
 
 _FREE = 1e3

@@ -294,6 +294,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         from frame_parser.errors import InputError
 
         raise InputError(f"{source.path}: no frame had a recoverable floor; nothing to map")
+    graph.settle()  # the wall offsets still pooled in their latest factors
     optimized = graph.poses()
     world_poses = frame_poses(frame_indices, anchors, odometry_poses, optimized, graph_odom, world_from_odom,
                               keyframes[0], mapper.blend_frames)

@@ -707,6 +707,33 @@ def test_a_wall_measured_again_from_nearly_the_same_place_enters_the_graph_only_
         assert abs(thinned.wall(j)[1] - every.wall(j)[1]) < 0.01
 
 
+def test_the_offsets_of_thinned_measurements_are_pooled_so_a_wall_keeps_the_information_of_all_of_them():
+    """60 keyframes 5 cm apart, each wall's offset measured with 4 cm of noise (8 draws): thinned to one
+    factor per 0.3 m, the walls' offsets are as good as with a factor per measurement (1.4 cm RMS) once the
+    left-out offsets are pooled into the factors they were thinned onto (1.1 cm), and worse when they are
+    dropped (2.5 cm)."""
+    def offset_errors_m(noise, **graph_config):
+        graph = WallGraph(GraphConfig(wall_distance_m=0.04, **graph_config))
+        truth = [pose(10.0, 2.0 + 0.05 * k, 2.0) for k in range(60)]
+        for k, world_from_camera in enumerate(truth):
+            up_c = np.linalg.inv(world_from_camera)[:3, :3] @ np.array([0.0, 0.0, 1.0])
+            between = None if not k else np.linalg.inv(truth[k - 1]) @ world_from_camera
+            walls = [(j, axis, normal_c, d + noise[k, j]) for j, axis, normal_c, d in observe_walls(world_from_camera)]
+            graph.add_keyframe(k, world_from_camera, k - 1 if k else None, between, True,
+                               floor_c=(up_c, -world_from_camera[2, 3]), walls=walls)
+        graph.settle()
+        return [graph.wall(j)[1] - sign * coordinate for j, (axis, sign, coordinate) in enumerate(ROOM)]
+
+    errors = {"every": [], "pooled": [], "dropped": []}
+    for seed in range(8):
+        noise = np.random.default_rng(seed).normal(0.0, 0.04, size=(60, len(ROOM)))
+        errors["every"] += offset_errors_m(noise, tie_spacing_m=0.0)
+        errors["pooled"] += offset_errors_m(noise)
+        errors["dropped"] += offset_errors_m(noise, thinned_offset=False)
+    rms = {name: float(np.sqrt(np.mean(np.square(values)))) for name, values in errors.items()}
+    assert rms["pooled"] < 1.2 * rms["every"] and rms["dropped"] > 1.5 * rms["every"], rms
+
+
 def test_a_camera_turning_on_the_spot_keeps_its_heading_from_walls_whose_measurements_were_thinned():
     """12 keyframes turning 15 deg each on the spot, odometry over-turning 1.5 deg a step: the walls'
     measurements after the first are thinned (no travel), yet their normals still hold the heading, as

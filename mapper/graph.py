@@ -181,7 +181,9 @@ class WallGraph:
                 self.thinned += 1
                 if c.thinned_direction:
                     graph.add(self._direction_factor(k, pose, normal, axis_w))
-                if c.thinned_offset:
+                if c.thinned_offset and anchor.k == k:  # the same wall twice in one keyframe (two pieces)
+                    anchor.offsets.append(float(d))
+                elif c.thinned_offset:
                     # The plane seen from here, in the anchor keyframe's frame (x_a = R x + t): n_a . x_a = d + n_a . t.
                     anchor_from_camera = self._isam.calculateEstimatePose3(self._x(anchor.k)).between(pose)
                     normal_a = anchor_from_camera.rotation().matrix() @ np.asarray(normal, np.float64)

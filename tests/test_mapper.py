@@ -698,8 +698,14 @@ def test_a_wall_measured_again_from_nearly_the_same_place_enters_the_graph_only_
 
     thinned, truth = run(0.3)
     every, _ = run(0.0)
+    # A wall measured thrice by one keyframe 1 m on (pieces of it): the first makes a factor, the others join it.
+    before, onward = thinned.thinned, pose(10.0, 2.0 + 0.05 * 59 + 1.0, 2.0)
+    first_wall = observe_walls(onward)[0]
+    thinned.add_keyframe(60, onward, 59, np.linalg.inv(truth[-1]) @ onward, True, walls=[first_wall] * 3)
+    thinned.settle()
+    assert thinned.thinned - before == 2 and abs(thinned.wall(0)[1] - every.wall(0)[1]) < 0.01
     walls = len(ROOM)
-    kept_per_wall = 60 - thinned.thinned / walls
+    kept_per_wall = 60 - before / walls
     assert every.thinned == 0 and 8 <= kept_per_wall <= 11  # 3 m of path: a factor per 0.3 m
     for k in range(60):
         assert np.linalg.norm(thinned.pose(k)[:3, 3] - truth[k][:3, 3]) < 0.01

@@ -7,7 +7,10 @@ building at 30 Hz (``--frames`` of it, rendered before any timing) and maps
 it. Reports frames per second end to end, the median milliseconds per
 component (odometry per frame; parse and graph per keyframe), the iSAM2
 update time around 100, 500 and 1,000 keyframes (it should stay flat as the
-map grows), and the resident memory of the mapping process and of the
+map grows) — in the run, and again on the graph alone: the run's last
+checkpoint's graph journal replayed three times (the same iSAM2 calls, the
+fastest of the three per call), which leaves out what the rest of the loop
+does to the caches and the second core — and the resident memory of the mapping process and of the
 parse worker (checkpoints are saved as ``floorplan map`` saves them, and
 timed): sampled at 1,000, 5,000 and 10,000 frames (it should stay
 bounded: no per-frame images are kept) and at its peak. ``--workers 0`` parses in the mapping loop (one core), the
@@ -84,6 +87,30 @@ def children() -> list[int]:
     return pids
 
 
+def per_100(values) -> list[float]:
+    """Median of each run of 100 values (ms), rounded."""
+    return [round(float(np.median(values[n:n + 100])), 3) for n in range(0, len(values) - 99, 100)]
+
+
+def replay_graph(checkpoint: Path, config, repeats: int = 3) -> dict:
+    """iSAM2 update and back-substitution per 100 keyframes of the checkpointed graph, replayed alone.
+
+    The fastest of ``repeats`` replays per call: the graph's own cost, without the noise of a shared
+    machine. Empty when the run left no checkpoint.
+    """
+    import pickle
+
+    from mapper.graph import WallGraph
+
+    if not checkpoint.is_file():
+        return {}
+    with open(checkpoint, "rb") as handle:
+        journal = pickle.load(handle)["graph_journal"]
+    graphs = [WallGraph.replay(config.mapper.graph, journal) for _ in range(repeats)]
+    return {"update": per_100(np.min([g.update_ms for g in graphs], axis=0)),
+            "estimate": per_100(np.min([g.estimate_ms for g in graphs], axis=0))}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--source", help="a recording (default: simulate the office_corridor tour)")
@@ -128,6 +155,7 @@ def main() -> None:
     result = map_sequence(source, config, args.poses, progress=sample, checkpoint_dir=checkpoints)
     seconds = time.perf_counter() - started
     updates = result.timings_ms["graph_update"]
+    replayed = replay_graph(Path(checkpoints) / "checkpoint.pkl", config)
 
     def around(n: int, values=updates):
         if len(values) < n:
@@ -141,10 +169,11 @@ def main() -> None:
         "frames_per_s": round(len(result.frame_indices) / seconds, 2),
         "median_ms": {k: round(float(np.median(v)), 2) for k, v in result.timings_ms.items() if v},
         "isam2_update_ms_at_keyframes": {str(n): around(n) for n in (100, 500, 1000)},
-        "isam2_update_ms_per_100_keyframes": [round(float(np.median(updates[n:n + 100])), 3)
-                                              for n in range(0, len(updates) - 99, 100)],
+        "isam2_update_ms_per_100_keyframes": per_100(updates),
         "estimate_ms_at_keyframes": {str(n): around(n, result.timings_ms["graph_estimate"]) for n in (100, 500, 1000)},
         "graph": dict(result.graph_size),
+        "replayed_isam2_update_ms_per_100_keyframes": replayed.get("update"),
+        "replayed_estimate_ms_per_100_keyframes": replayed.get("estimate"),
         "parse_workers": args.workers,
         "rss_mb_at_frames": {k: {"mapping": v[0], "worker": v[1]} for k, v in rss_at.items()},
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
@@ -162,6 +191,10 @@ def main() -> None:
           "substitution after it " + " / ".join(str(v) for v in record["estimate_ms_at_keyframes"].values()) + " ms")
     print("  iSAM2 update, median of each 100 keyframes: "
           + " ".join(f"{v:.2f}" for v in record["isam2_update_ms_per_100_keyframes"]) + " ms")
+    if replayed:
+        print("  the graph alone (its journal replayed), median of each 100 keyframes: update "
+              + " ".join(f"{v:.2f}" for v in replayed["update"]) + " ms; back-substitution "
+              + " ".join(f"{v:.2f}" for v in replayed["estimate"]) + " ms")
     print(f"  graph: {record['graph']}")
     for n, v in record["rss_mb_at_frames"].items():
         print(f"  memory at {n:>5} frames: {v['mapping']:.0f} MB (mapping), {v['worker']:.0f} MB (parse worker)")

@@ -239,10 +239,10 @@ class GraphConfig:
     relinearize_threshold: float = 0.01
     """iSAM2 relinearization threshold."""
     tie_spacing_m: float = 0.3
-    """A wall measured by a keyframe enters the graph only when the camera has moved this far since that
-    wall's last factor, m ... (0: every measurement). The parse of the same wall from 0.1 m away shares its
-    error (same patch, same furniture in front), so it adds little but confidence it has not earned; and
-    every factor on a wall makes each later update that touches it slower (iSAM2 re-gathers them all)."""
+    """A wall measured by a keyframe gets a factor of its own only when the camera has moved this far since
+    that wall's last factor, m ... (0: every measurement). Every factor on a wall makes each later update
+    that touches it slower (iSAM2 re-gathers them all), and a keyframe's factor on the wall makes the
+    update touch it; a measurement left out is pooled (thinned_offset, thinned_direction)."""
     tie_keyframes: int = 30
     """... or this many keyframes have passed (a later pass along the same stretch of wall)."""
     thinned_offset: bool = True

@@ -55,9 +55,8 @@ class WallGraph:
         params.setRelinearizeThreshold(self.config.relinearize_threshold)
         self._isam = gtsam.ISAM2(params)
         self._keyframes: list[int] = []
-        self._walls: set[int] = set()
         self._floor_z: float | None = None  # the floor's height in the world: where the first keyframe saw it
-        self._anchors: dict[int, _Anchor] = {}  # wall j: its latest factor, which nearby measurements join
+        self._anchors: dict[int, _Anchor] = {}  # wall j (every wall in the graph): its latest factor
         self.thinned = 0  # wall measurements left out of the graph (GraphConfig.tie_spacing_m)
         self.wall_factors = 0  # wall measurements in it
         self.update_ms: list[float] = []  # iSAM2 update per keyframe
@@ -95,9 +94,7 @@ class WallGraph:
         if self._keyframes and self._isam.valueExists(key):
             predicted = self._plane(key).transform(pose)
             residual = gtsam.OrientedPlane3(np.asarray(measured, np.float64)).errorVector(predicted)
-            whitened = float(np.linalg.norm(residual / sigmas))
-            if whitened > self.config.huber_k:
-                sigmas = sigmas * np.sqrt(whitened / self.config.huber_k)
+            sigmas = self._huber_scaled(sigmas, float(np.linalg.norm(residual / sigmas)))
         return gtsam.noiseModel.Diagonal.Sigmas(sigmas)
 
     def _wall_sigmas(self, distance_m: float) -> np.ndarray:
@@ -190,8 +187,8 @@ class WallGraph:
                     anchor.offsets.append(float(d) + float(normal_a @ anchor_from_camera.translation()))
                 continue
             if anchor is not None:
-                self._pool(anchor, j, graph, removed)
-            if j not in self._walls and not values.exists(self._w(j)):
+                self._pool(anchor, j, graph, removed)  # its successor is made here; it is done with
+            else:
                 # Start the landmark on its Manhattan axis, at the measured offset (GTSAM's d = -offset).
                 offset = _offset_along(_plane_to_world(pose, normal, d), axis_w)
                 values.insert(self._w(j), gtsam.OrientedPlane3(gtsam.Unit3(np.asarray(axis_w, np.float64)), -offset))
@@ -206,43 +203,45 @@ class WallGraph:
         result = self._isam.update(graph, values, removed)
         updated = time.perf_counter()
         self._isam.getDelta()  # back-substitution where the update changed something; estimates are read per key
-        indices = result.getNewFactorsIndices()
-        for position, j in anchored:
-            self._anchors[j].index = int(indices[position])
+        self._remember_indices(result, anchored)
         self.update_ms.append(1000.0 * (updated - started))
         self.estimate_ms.append(1000.0 * (time.perf_counter() - updated))
         self._keyframes.append(k)
-        self._walls.update(j for j, *_ in walls)
 
-    def _pool(self, anchor: "_Anchor", j: int, graph, removed: list) -> None:
-        """Replace ``anchor``'s factor by one measuring the mean of the offsets pooled into it (if any were).
+    def _remember_indices(self, result, anchored: list[tuple[int, int]]) -> None:
+        """Note in each wall's anchor the iSAM2 index of its factor: ``anchored`` holds (position in the
+        update's graph, wall) and ``result`` is the update's ISAM2Result."""
+        indices = result.getNewFactorsIndices()
+        for position, j in anchored:
+            self._anchors[j].index = int(indices[position])
+
+    def _pool(self, anchor: "_Anchor", j: int, graph, removed: list) -> bool:
+        """Replace ``anchor``'s factor by one measuring the mean of the offsets pooled into it, if any were
+        pooled since its factor was made (whether it did).
 
         Done when the wall gets its next anchor (or at :meth:`settle`), so the
         wall is touched once per anchor, not once per measurement: the update
         then stays as cheap as without pooling.
         """
         if len(anchor.offsets) <= anchor.pooled or anchor.index is None:
-            return
+            return False
         removed.append(anchor.index)
         pose = self._isam.calculateEstimatePose3(self._x(anchor.k))
         graph.add(self._wall_factor(anchor.k, j, anchor.normal_c, float(np.mean(anchor.offsets)), pose,
                                     len(anchor.offsets)))
-        anchor.pooled, anchor.index = len(anchor.offsets), None  # retired: its new factor's index is not needed
+        anchor.pooled, anchor.index = len(anchor.offsets), None  # the new factor's index comes with the update
+        return True
 
     def settle(self) -> None:
         """Put every offset still waiting in an anchor into the graph (before the final estimates)."""
         self.journal.append(("settle", ()))
         gtsam = _gtsam()
-        graph, removed = gtsam.NonlinearFactorGraph(), []
-        anchored = []
+        graph, removed, anchored = gtsam.NonlinearFactorGraph(), [], []
         for j, anchor in self._anchors.items():
-            if len(anchor.offsets) > anchor.pooled and anchor.index is not None:
-                self._pool(anchor, j, graph, removed)
+            if self._pool(anchor, j, graph, removed):
                 anchored.append((graph.size() - 1, j))
         if removed:
-            indices = self._isam.update(graph, gtsam.Values(), removed).getNewFactorsIndices()
-            for position, j in anchored:
-                self._anchors[j].index, self._anchors[j].pooled = int(indices[position]), len(self._anchors[j].offsets)
+            self._remember_indices(self._isam.update(graph, gtsam.Values(), removed), anchored)
 
     def _near(self, anchor: "_Anchor", pose) -> bool:
         """Whether a measurement from ``pose`` (the keyframe's guess) is thinned onto ``anchor``.
@@ -298,7 +297,7 @@ class WallGraph:
         mean = np.eye(4)
         mean[:3, :3], mean[:3, 3] = rotation, (translation[0], translation[1], self._floor_z + height_m)
         sigmas = np.array([normal_sigma_rad, normal_sigma_rad, height_sigma_m])
-        if robust and self.config.huber_k > 0:
+        if robust:
             sigmas = self._huber_scaled(sigmas, np.hypot(angle / normal_sigma_rad,
                                                          (translation[2] - mean[2, 3]) / height_sigma_m))
         # Pose3's tangent is [rotation, translation], both in the camera frame, where up is ``normal``.

@@ -200,6 +200,10 @@ class WallsConfig:
     low_band_m: tuple[float, float] = (0.1, 1.0)
     """Heights above the floor of a wall's *lower part*, whose stretches add interval end points
     (a doorway under a seen lintel; ours), m."""
+    unseen_near: bool = True
+    """A wall so near that the sensor reads none of it above its seen part (nearer than the sensor's
+    ``min_range_m``, no readings up to the image's top) goes on, unseen, to the image's top: its
+    height and its spanning the image are judged with that part (ours; false = its points only)."""
     backdrop_merge_rel: float = 0.04
     """A backdrop face this close to an observed parallel wall on its side of the camera, as a
     fraction of its distance, is that wall and is not added again (ours: two labels for one

@@ -100,11 +100,12 @@ class WallSet:
 
 
 def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet, frame: ManhattanFrame,
-               config: WallsConfig, points_c: np.ndarray | None = None) -> WallSet:
+               config: WallsConfig, points_c: np.ndarray | None = None, near_m: float = 0.0) -> WallSet:
     """Walls and their segments (Sec. II-D), plus the backdrop (Sec. II-C).
 
     ``points_c`` (H, W, 3), the back-projected depth: points are gathered from it if
     given, else back-projected at just the pixels that need them (the same values).
+    ``near_m``: the sensor's nearest reading (depth), m; 0 turns ``config.unseen_near`` off.
     """
     h, w = depth_m.shape
     labels = np.full((h, w), -1, np.int32)
@@ -151,14 +152,19 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         z0, z1 = np.percentile(coords[:, 2] + height, [2, 98])
         run = coords[:, 1 - axis]
         r0, r1 = np.percentile(run, [1, 99])
-        if z1 < config.min_top_m or r1 - r0 < config.min_width_m:
+        if r1 - r0 < config.min_width_m or (z1 < config.min_top_m and not (config.unseen_near and near_m > 0)):
             continue
         mask = np.zeros(h * w, bool)
         mask[np.concatenate([p[3] for p in group])] = True
         mask = mask.reshape(h, w)
-        if z1 - z0 < config.min_height_m and not spans_image_height(mask):
-            continue
         position = group[0][1] if len(group) == 1 else float(np.median(coords[:, axis]))  # one plane: its median
+        spans = spans_image_height(mask)
+        if (z1 < config.min_top_m or (z1 - z0 < config.min_height_m and not spans)) and config.unseen_near and near_m > 0:
+            unseen = unseen_near_top(mask, depth_m, intrinsics, rotation, axis, position, near_m)
+            if unseen is not None:
+                z1, spans = max(z1, height + unseen[0]), spans or unseen[1]
+        if z1 < config.min_top_m or (z1 - z0 < config.min_height_m and not spans):
+            continue
         if free_top_fraction(mask, depth_m, points_at, rotation, axis, position, config) > config.max_free_top_fraction:
             continue
         segments = wall_segments(run, config, weight=step)
@@ -369,6 +375,51 @@ def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_at: Callable
     behind = (depth > 0) & (depth > plane_depth + config.free_top_margin_m) & (plane_depth > 0)
     free = behind.mean(axis=0) > 0.5
     return float(free.sum() / len(columns))
+
+
+def unseen_near_top(mask: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics,
+                    camera_from_manhattan: np.ndarray, axis: int, position_m: float, near_m: float,
+                    tolerance: float = 1.15, border_px: int = 3, empty_share: float = 0.05
+                    ) -> tuple[float, bool] | None:
+    """Where a wall goes on above its seen part, too near for the sensor to read (ours).
+
+    A camera that stands close to a wall reads only the part of it beyond the
+    sensor's nearest depth ``near_m``: the rows above its pixels are empty.
+    In each column of ``mask`` whose pixels above the wall's topmost one are
+    (all but ``empty_share``) without depth, and where the plane x or y =
+    ``position_m`` lies, along the rays just above that pixel and at the
+    image's top row, nearer than ``tolerance`` x ``near_m``, the wall is taken
+    to go on to the image's top.
+
+    Returns
+    -------
+    (height_m, spans) or None
+        The highest such point's height relative to the camera, m (Manhattan
+        z), and whether in such a column the wall's pixels also reach the
+        image's bottom rows; None when no column qualifies.
+    """
+    h, w = mask.shape
+    columns = np.flatnonzero(mask.any(axis=0))
+    top = np.argmax(mask[:, columns], axis=0)
+    keep = top >= border_px
+    columns, top = columns[keep], top[keep]
+    if len(columns) == 0:
+        return None
+    readings_above = np.cumsum(depth_m[:, columns] > 0, axis=0)[top - 1, np.arange(len(columns))]
+    empty = readings_above <= empty_share * top
+    x_n, y_n = intrinsics.normalized_pixels()
+    heights, reaching = [], []
+    for row in (top - 1, np.zeros_like(top)):  # just above the wall's top pixel, and the image's top row
+        rays_m = np.stack([x_n[row * w + columns], y_n[row * w + columns], np.ones(len(columns))], 1) @ camera_from_manhattan
+        with np.errstate(divide="ignore", invalid="ignore"):
+            depth = position_m / rays_m[:, axis]  # rays have unit z: the parameter is the depth
+        reaching.append((depth > 0) & (depth < tolerance * near_m))
+        heights.append(depth * rays_m[:, 2])
+    qualifies = empty & reaching[0] & reaching[1]
+    if not qualifies.any():
+        return None
+    bottom = mask[-border_px:, columns].any(axis=0)
+    return float(heights[1][qualifies].max()), bool((qualifies & bottom).any())
 
 
 def spans_image_height(mask: np.ndarray, border_px: int = 3) -> bool:

@@ -170,6 +170,45 @@ def test_a_wall_filling_the_image_from_top_to_bottom_is_a_wall_however_little_of
     assert not spans_image_height(mask)
 
 
+def _near_wall_view(distance_m: float, near_m: float = 0.5, pitch_deg: float = 30.0):
+    """A camera 1.4 m above the floor, pitched down, facing the wall y = ``distance_m`` (Manhattan
+    frame: x right, y forward, z up) that fills the view; depth only where it is ``near_m`` or more."""
+    from frame_parser.frame import CameraIntrinsics
+
+    k = CameraIntrinsics(52.5, 52.5, 31.5, 23.5, 64, 48)
+    t = np.radians(pitch_deg)
+    # camera axes (x right, y down, z forward) in the Manhattan frame, as columns of manhattan_from_camera
+    manhattan_from_camera = np.array([[1.0, 0.0, 0.0], [0.0, -np.sin(t), np.cos(t)], [0.0, -np.cos(t), -np.sin(t)]])
+    camera_from_manhattan = manhattan_from_camera.T
+    x_n, y_n = k.normalized_grid()
+    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], -1) @ camera_from_manhattan
+    depth = distance_m / rays_m[..., 1]
+    above_floor = depth * rays_m[..., 2] > -1.4
+    depth_m = np.where((depth >= near_m) & above_floor, depth, 0.0).astype(np.float32)
+    return k, camera_from_manhattan, depth_m
+
+
+def test_a_wall_too_near_to_read_above_its_seen_part_goes_on_to_the_image_top():
+    from frame_parser.walls import unseen_near_top
+
+    k, rotation, depth_m = _near_wall_view(0.45)
+    mask = depth_m > 0
+    assert mask.any() and not mask[:3].any()  # the sensor reads only its lower part
+    found = unseen_near_top(mask, depth_m, k, rotation, 1, 0.45, near_m=0.5)
+    assert found is not None
+    height_m, spans = found
+    assert spans  # from the image's bottom rows, and on to its top
+    x_n, y_n = k.normalized_grid()
+    top_rays = np.stack([x_n[0], y_n[0], np.ones(64)], -1) @ rotation
+    assert height_m == pytest.approx(float(np.max(0.45 / top_rays[:, 1] * top_rays[:, 2])))
+    # A sensor that reads from 0.3 m would have seen the wall above: the empty rows are not it.
+    assert unseen_near_top(mask, depth_m, k, rotation, 1, 0.45, near_m=0.3) is None
+    # Readings above its top (something farther, over a cabinet): not a wall going on unseen.
+    over = depth_m.copy()
+    over[~mask] = 3.0
+    assert unseen_near_top(mask, over, k, rotation, 1, 0.45, near_m=0.5) is None
+
+
 def _cabinet_scene(width_m: float, back_segments=((-2.0, 0.1), (1.0, 2.5)), top_m: float = 1.9):
     """A cabinet face y = 2.5 from x = 0.2 (``width_m`` wide), its side face x = 0.2 + width, and
     the wall y = 3.0 behind it, camera at the origin (Manhattan frame)."""

@@ -240,6 +240,9 @@ class LayoutConfig:
     one of its segments): the break is observed, not guessed (ours; 1 = the paper)."""
     observed_break_mode: str = "nearer"
     """Which wall's observed end counts: 'nearer' or 'either'."""
+    observed_break_low: bool = True
+    """The ends of a wall's lower-part stretches (``walls.low_band_m``) count as seen ends too: a
+    doorway under a lintel breaks the wall there though its full-height segment runs on (ours)."""
     meet_tolerance_m: float = 0.1
     """Two walls meet at a junction when their ranges there differ by less than this, m ..."""
     meet_tolerance_rel: float = 0.03

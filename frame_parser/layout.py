@@ -267,7 +267,7 @@ def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig,
     meet |= np.eye(n_w, dtype=bool)[None]
     penalty = np.full((n_i, n_w, n_w), config.discontinuity_penalty)
     if config.observed_break_weight != 1.0:
-        ends = observed_ends(intervals, walls, tolerance_rad)  # (n_i, n_w)
+        ends = observed_ends(intervals, walls, tolerance_rad, config.observed_break_low)  # (n_i, n_w)
         if config.observed_break_mode == "either":
             evidence = ends[:, :, None] | ends[:, None, :]
         elif config.observed_break_mode != "nearer":
@@ -279,16 +279,21 @@ def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig,
     return np.where(meet, 0.0, penalty)
 
 
-def observed_ends(intervals: Intervals, walls: WallSet, tolerance_rad: float) -> np.ndarray:
-    """(n_i, n_w) bool: an end of one of wall j's segments lies at the junction before interval i."""
+def observed_ends(intervals: Intervals, walls: WallSet, tolerance_rad: float, low: bool = False) -> np.ndarray:
+    """(n_i, n_w) bool: an end of one of wall j's segments lies at the junction before interval i.
+
+    ``low``: the ends of its lower-part stretches (``Wall.low_segments_m``: the sides of a doorway
+    under a lintel) count too.
+    """
     junctions = intervals.edges_rad[:-1]
     out = np.zeros((len(junctions), len(walls.walls)), bool)
     for j, wall in enumerate(walls.walls):
         if not wall.segments_m:
             continue
-        points = np.zeros((2 * len(wall.segments_m), 2))
+        stretches = wall.segments_m + (wall.low_segments_m if low else ())
+        points = np.zeros((2 * len(stretches), 2))
         points[:, wall.axis] = wall.position_m
-        points[:, 1 - wall.axis] = np.ravel(wall.segments_m)
+        points[:, 1 - wall.axis] = np.ravel(stretches)
         ahead = points @ intervals.forward_m > 1e-6
         if not ahead.any():
             continue

@@ -160,6 +160,22 @@ def test_a_break_where_the_nearer_wall_is_seen_to_end_costs_less():
         transition_costs(intervals, walls, LayoutConfig(observed_break_mode="both"))
 
 
+def test_a_doorway_under_a_lintel_is_a_seen_end_of_its_wall():
+    import dataclasses
+
+    from frame_parser.config import LayoutConfig
+    from frame_parser.layout import transition_costs
+
+    intervals, walls = _two_parallel_walls(0.2)
+    near, far = walls.walls
+    # The near wall runs on above a doorway from x = 0.2 to 1.1: its full-height segment does not
+    # end at the junction, its lower part does.
+    lintel = dataclasses.replace(near, segments_m=((-3.0, 3.0),), low_segments_m=((-3.0, 0.2), (1.1, 3.0)))
+    walls = type(walls)((lintel, far), walls.labels)
+    assert transition_costs(intervals, walls, LayoutConfig())[1, 0, 1] == pytest.approx(0.009)
+    assert transition_costs(intervals, walls, LayoutConfig(observed_break_low=False))[1, 0, 1] == pytest.approx(0.03)
+
+
 def test_a_wall_filling_the_image_from_top_to_bottom_is_a_wall_however_little_of_it_shows():
     from frame_parser.walls import spans_image_height
 

@@ -4,7 +4,8 @@ A wall is an extended plane whose normal lies along the Manhattan x or y
 axis and whose points have an appropriate horizontal and vertical extent
 (they need not reach floor or ceiling: tall cabinets and office partitions
 count; a wall so near that the image shows less than the minimum height of
-it counts when it fills the image from top to bottom). Walls are infinite
+it counts when it fills the image from top to bottom, the part above it too
+near for the sensor to read included). Walls are infinite
 planes x = c or y = c in the Manhattan frame; their *segments* are the
 contiguous stretches of the wall actually observed (a wall may stop and
 start, occluded or broken by a doorway). The four backdrop walls of
@@ -119,6 +120,7 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             return points_c.reshape(-1, 3)[pixels]
     rotation = frame.camera_from_manhattan
     height = frame.camera_height_m
+    unseen_near = config.unseen_near and near_m > 0
     step = 2  # wall statistics from every 2nd pixel of a plane (its label mask keeps all of them)
 
     # Pixels of every wall-oriented plane at once: one sort of their labels, then slices.
@@ -152,14 +154,14 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         z0, z1 = np.percentile(coords[:, 2] + height, [2, 98])
         run = coords[:, 1 - axis]
         r0, r1 = np.percentile(run, [1, 99])
-        if r1 - r0 < config.min_width_m or (z1 < config.min_top_m and not (config.unseen_near and near_m > 0)):
+        if r1 - r0 < config.min_width_m or (z1 < config.min_top_m and not unseen_near):
             continue
         mask = np.zeros(h * w, bool)
         mask[np.concatenate([p[3] for p in group])] = True
         mask = mask.reshape(h, w)
         position = group[0][1] if len(group) == 1 else float(np.median(coords[:, axis]))  # one plane: its median
         spans = spans_image_height(mask)
-        if (z1 < config.min_top_m or (z1 - z0 < config.min_height_m and not spans)) and config.unseen_near and near_m > 0:
+        if unseen_near and (z1 < config.min_top_m or (z1 - z0 < config.min_height_m and not spans)):
             unseen = unseen_near_top(mask, depth_m, intrinsics, rotation, axis, position, near_m)
             if unseen is not None:
                 z1, spans = max(z1, height + unseen[0]), spans or unseen[1]

@@ -400,7 +400,7 @@ def unseen_near_top(mask: np.ndarray, depth_m: np.ndarray, intrinsics: CameraInt
         z), and whether in such a column the wall's pixels also reach the
         image's bottom rows; None when no column qualifies.
     """
-    h, w = mask.shape
+    w = mask.shape[1]
     columns = np.flatnonzero(mask.any(axis=0))
     top = np.argmax(mask[:, columns], axis=0)
     keep = top >= border_px

@@ -228,6 +228,9 @@ class LayoutConfig:
     behind it counts fully (no one sees through a wall), one without depth ``missing_weight``."""
     front_weight: float = 0.3
     """Weight of a pixel observed in front of the wall, 'occlusion' cost."""
+    wall_front_weight: float = 0.6
+    """... when that pixel lies on another wall (its best wall): a wall, not clutter, stands in
+    front there (ours; ``front_weight`` = off)."""
     missing_weight: float = 0.5
     """Weight of a pixel without depth, 'occlusion' cost, where the wall would be out of the sensor's range."""
     missing_in_range_weight: float = 1.0

@@ -185,6 +185,10 @@ def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndar
                     config: LayoutConfig, measurable: np.ndarray | None = None) -> np.ndarray:
     """(n_w, N) how much each sampled pixel speaks against each wall (see ``LayoutConfig.cost``).
 
+    A pixel seen in front of wall j counts ``front_weight`` against it when
+    it is clutter (no best wall), ``wall_front_weight`` when it lies on
+    another wall: a wall standing in front of j is no furniture that j may
+    run on behind (ours).
     ``measurable`` (n_w, N) bool marks where wall j, were it there, would lie
     within the sensor's reliable range and face it steeply enough to return
     depth; a pixel without depth there counts ``missing_in_range_weight``
@@ -196,17 +200,21 @@ def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndar
     elif config.cost != "occlusion":
         raise ValueError(f"layout.cost must be 'paper' or 'occlusion', got {config.cost!r}")
     else:
-        # Nearer than wall j's predicted disparity (plus the band): an occluder; no reading: missing.
+        # Nearer than wall j's predicted disparity (plus the band): an occluder, another wall or
+        # clutter; no reading: missing.
         penalty = _occlusion_penalties(np.ascontiguousarray(t), np.ascontiguousarray(observed_disparity),
+                                       np.ascontiguousarray(best, np.int32).ravel(),
                                        np.zeros((0, 0), np.bool_) if measurable is None else measurable, band,
-                                       config.front_weight, config.missing_in_range_weight, config.missing_weight)
+                                       config.front_weight, config.wall_front_weight,
+                                       config.missing_in_range_weight, config.missing_weight)
     on_wall = np.flatnonzero((best >= 0) & (best < n_w))
     penalty[best[on_wall], on_wall] = 0.0  # the pixel's own best wall
     return penalty
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _occlusion_penalties(t, observed, measurable, band, front, missing_in_range, missing):  # pragma: no cover
+def _occlusion_penalties(t, observed, best, measurable, band, front, wall_front, missing_in_range,
+                         missing):  # pragma: no cover
     """(n_w, N) the occlusion-aware penalties of :func:`pixel_penalties`, before a pixel's own wall is cleared."""
     n_walls, n = t.shape
     penalty = np.ones((n_walls, n))
@@ -215,7 +223,7 @@ def _occlusion_penalties(t, observed, measurable, band, front, missing_in_range,
             if not observed[p] > 0:
                 penalty[j, p] = missing_in_range if measurable.shape[0] and measurable[j, p] else missing
             elif observed[p] > 1.0 / t[j, p] + band:
-                penalty[j, p] = front
+                penalty[j, p] = wall_front if best[p] >= 0 else front
     return penalty
 
 

@@ -160,6 +160,23 @@ def test_a_break_where_the_nearer_wall_is_seen_to_end_costs_less():
         transition_costs(intervals, walls, LayoutConfig(observed_break_mode="both"))
 
 
+def test_a_wall_seen_in_front_of_another_speaks_against_it_more_than_clutter():
+    from frame_parser.config import LayoutConfig
+    from frame_parser.layout import pixel_penalties
+
+    t = np.array([[2.0] * 4, [4.0] * 4])  # every pixel's ray meets wall 0 at 2 m, wall 1 at 4 m
+    depth = np.array([2.0, 1.0, 4.0, 0.0])  # on wall 0 (a jamb, say); clutter at 1 m; on wall 1; no reading
+    best = np.array([0, -1, 1, -1])
+    observed = np.where(depth > 0, 1.0 / np.where(depth > 0, depth, 1.0), 0.0)
+    ours = pixel_penalties(best, observed, t, 0.01, LayoutConfig(front_weight=0.3, wall_front_weight=0.6))
+    # Against wall 1 (behind): the jamb 0.6, the clutter 0.3, its own pixel 0, no reading 0.5.
+    np.testing.assert_allclose(ours[1], [0.6, 0.3, 0.0, 0.5])
+    # Against wall 0: its own pixel 0, clutter in front 0.3, a pixel seen through it 1.
+    np.testing.assert_allclose(ours[0], [0.0, 0.3, 1.0, 0.5])
+    off = pixel_penalties(best, observed, t, 0.01, LayoutConfig(front_weight=0.3, wall_front_weight=0.3))
+    np.testing.assert_allclose(off[1], [0.3, 0.3, 0.0, 0.5])
+
+
 def test_a_doorway_under_a_lintel_is_a_seen_end_of_its_wall():
     import dataclasses
 

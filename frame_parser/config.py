@@ -204,6 +204,13 @@ class WallsConfig:
     """A wall so near that the sensor reads none of it above its seen part (nearer than the sensor's
     ``min_range_m``, no readings up to the image's top) goes on, unseen, to the image's top: its
     height and its spanning the image are judged with that part (ours; false = its points only)."""
+    blind_border_px: int = 8
+    """A band at least this many columns wide at the image's left or right side with no reading in
+    (all but ``blind_missing_share`` of) its pixels, though the floor at the image's bottom there
+    would lie within the sensor's range, is a wall nearer than the sensor reads: two hypothesis
+    walls (one per axis) are offered there, unobserved like the backdrop (ours; 0 = off)."""
+    blind_missing_share: float = 0.03
+    """... the share of a band column's pixels that may hold readings (speckle)."""
     backdrop_merge_rel: float = 0.04
     """A backdrop face this close to an observed parallel wall on its side of the camera, as a
     fraction of its distance, is that wall and is not added again (ours: two labels for one

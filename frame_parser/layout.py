@@ -368,13 +368,25 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     inside = _between_floor_and_ceiling(t, sampled_rays[:, 2], frame.camera_height_m, ceiling)
     sampled_depth = sampled_depth.ravel().astype(np.float64)
     observed = np.where(sampled_depth > 0, 1.0 / np.where(sampled_depth > 0, sampled_depth, 1.0), 0.0)
-    penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config,
-                              measurable_walls(sampled_rays, t, walls, sensor))
+    measurable = measurable_walls(sampled_rays, t, walls, sensor)
+    blind = [(j, _angular_extent(wall, intervals)) for j, wall in enumerate(walls.walls) if wall.blind]
+    if blind:
+        # In a blind band the floor would have been read: whatever blocks it is nearer than the
+        # sensor reads, so a missing reading there speaks against every wall that would lie
+        # farther (a wall running on into the band, nearer than that, explains it as well).
+        seeing = np.array([not wall.blind for wall in walls.walls])
+        for _, (a0, a1) in blind:
+            in_band = (theta > a0) & (theta < a1)
+            measurable[:, in_band] |= seeing[:, None] & (t[:, in_band] >= sensor.min_range_m)
+    penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config, measurable)
     # A wall is a legal label on an interval only if it is in front of the camera at both end points.
     ends = intervals.direction(intervals.edges_rad)  # (n_i + 1, 2)
     in_front = np.stack([wall.position_m / np.where(np.abs(ends[:, wall.axis]) > 1e-12, ends[:, wall.axis], 1e-12) > 0
                          for wall in walls.walls], axis=1)
     legal = in_front[:-1] & in_front[1:]
+    centres = 0.5 * (intervals.edges_rad[:-1] + intervals.edges_rad[1:])
+    for j, (a0, a1) in blind:  # a blind wall is a hypothesis for its band only
+        legal[:, j] &= (centres > a0) & (centres < a1)
     costs = interval_costs(theta, inside, penalty, intervals, legal)
     transitions = transition_costs(intervals, walls, config)
     labels, total = solve_chain(costs, transitions)
@@ -386,6 +398,14 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
         else:
             spans.append((start, end, int(label)))
     return Layout(pixel_wall, costs, labels, total, tuple(spans), ceiling)
+
+
+def _angular_extent(wall, intervals: Intervals) -> tuple[float, float]:
+    """(lo, hi) horizontal angles of a wall's first segment's two ends, radians."""
+    ends = np.zeros((2, 2))
+    ends[:, wall.axis], ends[:, 1 - wall.axis] = wall.position_m, wall.segments_m[0]
+    lo, hi = np.sort(intervals.angle(ends))
+    return float(lo), float(hi)
 
 
 def render_layout(intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: WallSet, intervals: Intervals,

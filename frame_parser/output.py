@@ -3,9 +3,11 @@
 ``parse.json`` (schema ``frame_parse/1``): image size; gravity and the floor in
 the camera frame; ``camera_from_manhattan``; the ceiling height (null when
 none was seen); walls with their camera-frame plane (n . x = d, n toward the
-camera), Manhattan axis, backdrop flag and observed segments
+camera), Manhattan axis, backdrop flag (not observed) and observed segments
 ``[x0, y0, x1, y1]`` in the Manhattan frame (camera at the origin, z up,
-metres); the labelled intervals; per-stage timings; ``ok`` and ``reason``.
+metres) — for a ``blind`` wall (a hypothesis where the image's side has no
+reading, nearer than the sensor reads) the band it would fill; the labelled
+intervals; per-stage timings; ``ok`` and ``reason``.
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ def parse_to_dict(parse) -> dict:
                 segments.append(_round(np.concatenate([a, b])))
             out["walls"].append({"id": wall.wall_id, "normal_c": _round(wall.normal_c(m.camera_from_manhattan)),
                                  "offset_m": round(wall.offset_m, 4), "axis": "xy"[wall.axis],
-                                 "backdrop": wall.backdrop, "segments": segments,
+                                 "backdrop": wall.backdrop, "blind": wall.blind, "segments": segments,
                                  "z_range_m": _round(np.array(wall.z_range_m))})
     if parse.layout is not None:
         out["intervals"] = [{"start_rad": round(a, 5), "end_rad": round(b, 5), "wall": int(j)}

@@ -106,7 +106,7 @@ def parse_frame(frame: RGBDFrame, config: ParserConfig | None = None, sensor: Se
     labels, depth = np.zeros((h, w), np.uint16), np.zeros((h, w), np.float32)
     if manhattan.found:
         walls = find_walls(frame.depth_m, frame.intrinsics, planes, manhattan, config.walls,
-                           near_m=sensor.min_range_m)
+                           near_m=sensor.min_range_m, far_m=sensor.max_range_m - sensor.dropout_ramp_m)
         lap("walls")
         if walls.observed:
             intervals = divide_field_of_view(frame.intrinsics, manhattan, walls, config.intervals)

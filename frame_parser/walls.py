@@ -48,7 +48,7 @@ class Wall:
     segments_m : tuple of (float, float)
         Observed stretches along the other horizontal axis, m, sorted.
     backdrop : bool
-        One of the four bounding-box walls.
+        Not observed: one of the four bounding-box walls, or a blind wall.
     planes : tuple of int
         PlaneSet indices it was made from.
     z_range_m : (float, float)
@@ -58,6 +58,10 @@ class Wall:
     low_segments_m : tuple of (float, float)
         Observed stretches of its lower part (``low_band_m`` above the floor): a doorway under a
         lintel seen whole is a gap here though not in ``segments_m`` (ours: more interval end points).
+    blind : bool
+        A hypothesis where the image's side has no reading at all, nearer than the sensor reads
+        (``walls.blind_border_px``); ``segments_m`` is the band it would fill, and the layout may
+        give it no other interval (ours).
     """
 
     wall_id: int
@@ -69,6 +73,7 @@ class Wall:
     z_range_m: tuple[float, float]
     points: int
     low_segments_m: tuple[tuple[float, float], ...] = ()
+    blind: bool = False
 
     @property
     def normal_m(self) -> np.ndarray:
@@ -101,12 +106,15 @@ class WallSet:
 
 
 def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet, frame: ManhattanFrame,
-               config: WallsConfig, points_c: np.ndarray | None = None, near_m: float = 0.0) -> WallSet:
+               config: WallsConfig, points_c: np.ndarray | None = None, near_m: float = 0.0,
+               far_m: float = 0.0) -> WallSet:
     """Walls and their segments (Sec. II-D), plus the backdrop (Sec. II-C).
 
     ``points_c`` (H, W, 3), the back-projected depth: points are gathered from it if
     given, else back-projected at just the pixels that need them (the same values).
     ``near_m``: the sensor's nearest reading (depth), m; 0 turns ``config.unseen_near`` off.
+    ``far_m``: the farthest depth it reads reliably, m; with ``near_m`` it decides where a band
+    without readings is a blind wall (``config.blind_border_px``; 0 turns that off).
     """
     h, w = depth_m.shape
     labels = np.full((h, w), -1, np.int32)
@@ -193,7 +201,60 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         if abs(position) < 1e-3 or coincides_with_observed(axis, position, walls, config.backdrop_merge_rel):
             continue
         walls.append(Wall(len(walls), axis, float(position), (), True, (), (0.0, float(top)), 0))
+    if config.blind_border_px > 0 and near_m > 0 and far_m > near_m and walls:
+        for axis, position, segment in blind_walls(depth_m, intrinsics, rotation, height, near_m, far_m,
+                                                    config.blind_border_px, config.blind_missing_share):
+            walls.append(Wall(len(walls), axis, position, (segment,), True, (), (0.0, float(top)), 0, blind=True))
     return WallSet(tuple(walls), labels)
+
+
+def blind_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarray,
+                camera_height_m: float, near_m: float, far_m: float, min_px: int, missing_share: float,
+                closeness: float = 0.8, min_across: float = 0.2) -> list[tuple[int, float, tuple[float, float]]]:
+    """Hypothesis walls where a side of the image has no readings though the floor would (ours).
+
+    A column without readings from top to bottom, whose bottom pixel's ray
+    would meet the floor within ``[near_m, far_m]``, looks at something nearer
+    than the sensor reads: a camera in a doorway, a wall's end beside it. For
+    each band of such columns, at least ``min_px`` wide, that reaches the
+    image's left or right side, one wall per axis is placed where the band's
+    rays meet it no farther than ``closeness`` x ``near_m`` (the band's ray
+    nearest to running along it decides), skipped where its rays run within
+    ``min_across`` (the sine) of along it; its segment runs between the
+    band's two edge rays.
+
+    Returns
+    -------
+    list of (axis, position_m, (s0, s1))
+    """
+    h, w = depth_m.shape
+    blind = (depth_m > 0).sum(axis=0) <= missing_share * h
+    x_n, y_n = intrinsics.normalized_pixels()
+    rays_m = np.stack([x_n[(h - 1) * w:], y_n[(h - 1) * w:], np.ones(w)], 1) @ camera_from_manhattan  # bottom row
+    with np.errstate(divide="ignore", invalid="ignore"):
+        floor_depth = np.where(rays_m[:, 2] < 0, camera_height_m / -rays_m[:, 2], np.inf)
+    blind &= (floor_depth >= near_m) & (floor_depth <= far_m)
+    bands = []
+    if blind[0]:
+        bands.append((0, int(np.argmin(blind)) if not blind.all() else w))
+    if blind[-1] and not blind.all():
+        bands.append((w - int(np.argmin(blind[::-1])), w))
+    out = []
+    for c0, c1 in bands:
+        if c1 - c0 < min_px:
+            continue
+        row = h // 2
+        band = np.stack([x_n[row * w + c0:row * w + c1], y_n[row * w + c0:row * w + c1], np.ones(c1 - c0)], 1)
+        band_m = band @ camera_from_manhattan
+        horizontal = np.linalg.norm(band_m[:, :2], axis=1)
+        for axis in (AXIS_X, AXIS_Y):
+            across = band_m[:, axis]
+            if not (np.all(across > 0) or np.all(across < 0)) or np.min(np.abs(across) / horizontal) < min_across:
+                continue
+            position = float(np.sign(across[0]) * closeness * near_m * np.min(np.abs(across)))
+            along = position / across * band_m[:, 1 - axis]  # where the band's rays meet it, along it
+            out.append((axis, position, (float(along.min()), float(along.max()))))
+    return out
 
 
 def coincides_with_observed(axis: int, position_m: float, walls: list[Wall], tolerance_rel: float) -> bool:

@@ -242,6 +242,70 @@ def test_a_wall_too_near_to_read_above_its_seen_part_goes_on_to_the_image_top():
     assert unseen_near_top(mask, over, k, rotation, 1, 0.45, near_m=0.5) is None
 
 
+def _room_view(pitch_deg: float = 20.0):
+    """A camera 1.4 m above the floor, pitched down, facing the wall y = 3 across a floor (Manhattan
+    frame: x right, y forward, z up); the (64, 48) depth of both."""
+    k = CameraIntrinsics(52.5, 52.5, 31.5, 23.5, 64, 48)
+    t = np.radians(pitch_deg)
+    camera_from_manhattan = np.array([[1.0, 0.0, 0.0], [0.0, -np.sin(t), np.cos(t)], [0.0, -np.cos(t), -np.sin(t)]]).T
+    x_n, y_n = k.normalized_grid()
+    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], -1) @ camera_from_manhattan
+    to_wall = 3.0 / rays_m[..., 1]
+    with np.errstate(divide="ignore"):
+        to_floor = np.where(rays_m[..., 2] < 0, 1.4 / -rays_m[..., 2], np.inf)
+    return k, camera_from_manhattan, np.minimum(to_wall, to_floor).astype(np.float32)
+
+
+def test_a_side_of_the_image_without_readings_where_the_floor_would_be_read_gets_a_blind_wall():
+    from frame_parser.walls import blind_walls
+
+    k, rotation, depth_m = _room_view()
+    depth_m[:, :12] = 0.0  # something nearer than the sensor reads blocks the image's left side
+    found = blind_walls(depth_m, k, rotation, 1.4, near_m=0.5, far_m=4.0, min_px=8, missing_share=0.03)
+    assert {axis for axis, _, _ in found} == {0, 1}  # one hypothesis per axis
+    x_n, y_n = k.normalized_grid()
+    band_m = np.stack([x_n[24, :12], y_n[24, :12], np.ones(12)], -1) @ rotation
+    for axis, position, (s0, s1) in found:
+        depth = position / band_m[:, axis]
+        assert np.all(depth > 0) and np.all(depth <= 0.8 * 0.5 + 1e-9)  # nearer than the sensor reads
+        along = depth * band_m[:, 1 - axis]
+        assert s0 == pytest.approx(along.min()) and s1 == pytest.approx(along.max())
+    # Not blind: too narrow a band, a band with readings, a floor beyond the range (nothing to miss).
+    assert blind_walls(depth_m, k, rotation, 1.4, 0.5, 4.0, min_px=20, missing_share=0.03) == []
+    speckled = depth_m.copy()
+    speckled[::4, :12] = 2.0
+    assert blind_walls(speckled, k, rotation, 1.4, 0.5, 4.0, 8, 0.03) == []
+    assert blind_walls(depth_m, k, rotation, 1.4, 0.5, 0.6, 8, 0.03) == []
+    k2, rotation2, clear = _room_view()
+    assert blind_walls(clear, k2, rotation2, 1.4, 0.5, 4.0, 8, 0.03) == []
+
+
+def test_a_blind_band_is_labelled_with_its_blind_wall_and_only_it(parsed_views):
+    import dataclasses
+
+    from frame_parser.config import ParserConfig, WallsConfig
+
+    source, parses = parsed_views
+    frame = source[0]
+    blanked = dataclasses.replace(frame, depth_m=np.where(np.arange(640)[None, :] < 60, 0.0, frame.depth_m)
+                                  .astype(np.float32))
+    base = source.config.parser
+    on = dataclasses.replace(base, walls=dataclasses.replace(base.walls, blind_border_px=8))
+    parse = parse_frame(blanked, on, source.config.sensor)
+    blind = [w.wall_id for w in parse.walls.walls if w.blind]
+    assert blind and all(parse.walls.walls[j].backdrop for j in blind)  # unobserved: the mapper skips them
+    band = parse.layout_labels[:, 5:55]
+    shown = np.unique(band[band >= 10]) - 10
+    assert set(shown.tolist()) & set(blind)
+    assert (np.isin(band, [10 + j for j in blind])).mean() > 0.8
+    # Nowhere else: the hypothesis is for its band only.
+    rest = parse.layout_labels[:, 120:]  # (the band's edge, a line of constant horizontal angle, slants)
+    assert not np.isin(rest, [10 + j for j in blind]).any()
+    off = parse_frame(blanked, dataclasses.replace(base, walls=dataclasses.replace(base.walls, blind_border_px=0)),
+                      source.config.sensor)
+    assert not any(w.blind for w in off.walls.walls)
+
+
 def _cabinet_scene(width_m: float, back_segments=((-2.0, 0.1), (1.0, 2.5)), top_m: float = 1.9):
     """A cabinet face y = 2.5 from x = 0.2 (``width_m`` wide), its side face x = 0.2 + width, and
     the wall y = 3.0 behind it, camera at the origin (Manhattan frame)."""

@@ -228,6 +228,8 @@ def blind_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, camera_from_m
     list of (axis, position_m, (s0, s1))
     """
     h, w = depth_m.shape
+    if min((depth_m[:, 0] > 0).sum(), (depth_m[:, -1] > 0).sum()) > missing_share * h:
+        return []  # neither side of the image is blind (the common case, and cheap to tell)
     blind = (depth_m > 0).sum(axis=0) <= missing_share * h
     x_n, y_n = intrinsics.normalized_pixels()
     rays_m = np.stack([x_n[(h - 1) * w:], y_n[(h - 1) * w:], np.ones(w)], 1) @ camera_from_manhattan  # bottom row

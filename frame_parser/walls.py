@@ -9,7 +9,10 @@ near for the sensor to read included). Walls are infinite
 planes x = c or y = c in the Manhattan frame; their *segments* are the
 contiguous stretches of the wall actually observed (a wall may stop and
 start, occluded or broken by a doorway). The four backdrop walls of
-Sec. II-C are appended, with no segments.
+Sec. II-C are appended, with no segments; then (ours) the *blind* walls, two
+hypotheses for each side band of the image without any reading where the
+floor would have been read -- a wall nearer than the sensor reads
+(:func:`blind_walls`), unobserved like the backdrop, with the band as segment.
 
 Two tests are ours, each with a switch back to the paper: a plane we see
 over is furniture (``max_free_top_fraction``), and so is a narrow plane in

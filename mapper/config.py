@@ -343,6 +343,12 @@ class PlanConfig:
     """A piece shorter than this with one end on the inside of a perpendicular wall (a T, not a corner)
     and the other end free is a piece of furniture's side against that wall, dropped, m (0: off). A door's
     reveal ends at its wall's end, not inside it, and stays."""
+    furniture_front_m: tuple[float, float] = (0.3, 0.9)
+    """A piece this long standing ``furniture_depth_m`` in front of a wall that faces the same way and
+    runs behind all but a tenth of it is a cabinet's front, dropped (its sides then stand free), m
+    ([0, 0]: off)."""
+    furniture_depth_m: tuple[float, float] = (0.35, 0.7)
+    """... this far in front of that wall (a cabinet's depth; a door's reveal is the wall's thickness), m."""
     touch_m: float = 0.25
     """A piece's end this close to another piece touches it (half of corner_snap_m), m."""
     door_width_m: tuple[float, float] = (0.6, 1.4)

@@ -224,6 +224,7 @@ def build_plan(evidence: list[WallEvidence], floor_fans_w: list[np.ndarray], cam
             lines.append((e, e.offset * e.sign, pieces))
     _trim_overhangs(lines, config.overhang_m, config.corner_snap_m)
     _snap_corners(lines, config.corner_snap_m)
+    lines = _drop_furniture_fronts(lines, config.furniture_front_m, config.furniture_depth_m)
     lines = _drop_free_standing(lines, config.min_group_m, config.max_stub_m, config.touch_m)
     _cut_where_walls_abut(lines, config.abutting_wall_m)
 
@@ -373,6 +374,35 @@ def distance_to_segments(points: np.ndarray, segments: np.ndarray) -> np.ndarray
     t = np.clip(((points[:, None, :] - a[None]) * ab[None]).sum(axis=2) / length2, 0.0, 1.0)
     nearest = a[None] + t[..., None] * ab[None]
     return np.linalg.norm(points[:, None, :] - nearest, axis=2)
+
+
+def _drop_furniture_fronts(lines: list, length_m: tuple[float, float], depth_m: tuple[float, float],
+                           cover: float = 0.9) -> list:
+    """The lines without the pieces that are a cabinet's front standing against a wall.
+
+    A piece ``length_m`` long, ``depth_m`` in front of a wall that faces the
+    same way (on the side its normal points to) and whose pieces run behind
+    ``cover`` of it: the keyframes saw the wall behind it, or the layout
+    inferred it there, so the piece is furniture. Its side faces, left with
+    one end free, go with :func:`_drop_free_standing`'s stub rule.
+    """
+    if length_m[1] <= 0:
+        return lines
+    kept = []
+    for e, coordinate, pieces in lines:
+        behind = [p for w, c, w_pieces in lines if w.axis == e.axis and w.sign == e.sign
+                  and depth_m[0] <= e.sign * (coordinate - c) <= depth_m[1] for p in w_pieces]
+        remaining = []
+        for lo, hi in pieces:
+            if behind and length_m[0] <= hi - lo <= length_m[1]:
+                hidden = sum(max(0.0, min(hi, b1) - max(lo, b0))
+                             for b0, b1 in union_intervals(np.array(behind, np.float64), 1e-6, 0.0))
+                if hidden >= cover * (hi - lo):
+                    continue
+            remaining.append((lo, hi))
+        if remaining:
+            kept.append((e, coordinate, remaining))
+    return kept
 
 
 def _drop_free_standing(lines: list, min_group_m: float, max_stub_m: float, touch_m: float,

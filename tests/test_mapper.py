@@ -578,6 +578,33 @@ def test_furniture_standing_free_of_the_walls_is_dropped_but_a_reveal_stays():
     assert ((-1.0, 0.0), -4.5) in lines(PlanConfig(max_stub_m=0.0))  # the side, kept without the rule
 
 
+def test_a_cabinet_against_a_wall_is_dropped_front_and_sides_but_a_wide_jog_stays():
+    def evidence(j, axis, sign, coordinate, stretches):
+        return WallEvidence(j, axis, sign, sign * coordinate, np.array(stretches, float), frozenset({0, 1, 2}), 2.5,
+                            measured=np.array(stretches, float))
+
+    room = [evidence(0, 0, 1.0, 0.0, [[0.0, 4.0]]), evidence(1, 0, -1.0, 6.0, [[0.0, 4.0]]),
+            evidence(2, 1, 1.0, 0.0, [[0.0, 6.0]]), evidence(3, 1, -1.0, 4.0, [[0.0, 6.0]])]
+    # A cabinet 0.8 m wide and 0.5 m deep against the north wall y = 4, whose line the keyframes saw
+    # (or the layout inferred) behind it: its front and its two sides.
+    cabinet = [evidence(4, 1, -1.0, 3.5, [[1.0, 1.8]]), evidence(5, 0, -1.0, 1.0, [[3.5, 4.0]]),
+               evidence(6, 0, 1.0, 1.8, [[3.5, 4.0]])]
+    jog = evidence(7, 1, -1.0, 3.4, [[3.5, 4.7]])  # 1.2 m wide: a chimney breast's face, say
+    fan = np.array([[0.0, 0.0], [6.0, 0.0], [6.0, 4.0], [0.0, 4.0]])
+    cameras = [(np.array([3.0, 1.0]), 2.6)]
+
+    def lines(config):
+        plan = build_plan(room + cabinet + [jog], [fan], cameras, AssociationConfig(), config)
+        return {(w.normal, round(w.offset, 6)) for w in plan.walls}
+
+    kept = lines(PlanConfig())
+    assert ((0.0, -1.0), -3.5) not in kept  # the front
+    assert ((-1.0, 0.0), -1.0) not in kept and ((1.0, 0.0), 1.8) not in kept  # its sides, left free
+    assert ((0.0, -1.0), -3.4) in kept and ((0.0, -1.0), -4.0) in kept  # the wide jog and the wall behind
+    off = lines(PlanConfig(furniture_front_m=(0.0, 0.0)))
+    assert {((0.0, -1.0), -3.5), ((-1.0, 0.0), -1.0), ((1.0, 0.0), 1.8)} <= off
+
+
 def test_a_corner_snap_does_not_cut_measured_wall_at_a_t_junction():
     from mapper.plan import _snap_corners
 

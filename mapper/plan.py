@@ -390,13 +390,13 @@ def _drop_furniture_fronts(lines: list, length_m: tuple[float, float], depth_m: 
         return lines
     kept = []
     for e, coordinate, pieces in lines:
-        behind = [p for w, c, w_pieces in lines if w.axis == e.axis and w.sign == e.sign
-                  and depth_m[0] <= e.sign * (coordinate - c) <= depth_m[1] for p in w_pieces]
+        behind = union_intervals(np.array([p for w, c, w_pieces in lines if w.axis == e.axis and w.sign == e.sign
+                                           and depth_m[0] <= e.sign * (coordinate - c) <= depth_m[1]
+                                           for p in w_pieces], np.float64), 1e-6, 0.0)
         remaining = []
         for lo, hi in pieces:
             if behind and length_m[0] <= hi - lo <= length_m[1]:
-                hidden = sum(max(0.0, min(hi, b1) - max(lo, b0))
-                             for b0, b1 in union_intervals(np.array(behind, np.float64), 1e-6, 0.0))
+                hidden = sum(max(0.0, min(hi, b1) - max(lo, b0)) for b0, b1 in behind)
                 if hidden >= cover * (hi - lo):
                     continue
             remaining.append((lo, hi))

@@ -221,6 +221,15 @@ class GraphConfig:
     curtains, skirting and furniture shift a wall by 5-10 cm on real frames) ..."""
     wall_distance_per_m2: float = 0.003
     """... growing with the square of the distance (the Kinect's depth error), m per m^2."""
+    jamb_distance_m: float = 0.03
+    """Distance error of a door jamb (:mod:`mapper.jambs`) at 1 m, m: where a wall's measured pixels end beside
+    an opening, a pixel or two off, or a reveal's face counted in (on synthetic:9, 79 jambs within
+    2.3 cm in the median of their doors' sides, 5.2 cm at the 90th percentile) ..."""
+    jamb_distance_per_m2: float = 0.005
+    """... growing with the square of the distance, m per m^2."""
+    jamb_normal_rad: float = 0.2
+    """Direction error of a jamb's plane, rad: loose, since it is the wall's direction turned about up, which
+    the wall's own factor already measures."""
     floor_normal_rad: float = 0.01
     """Direction error of the measured floor, rad (large, well-fitted plane)."""
     floor_distance_m: float = 0.02
@@ -370,6 +379,31 @@ class PlanConfig:
 
 
 @dataclass(frozen=True)
+class JambConfig:
+    """Door jambs as plane landmarks (:mod:`mapper.jambs`): what fixes position along a corridor.
+
+    Their sigmas are the graph's (``GraphConfig.jamb_*``)."""
+
+    enabled: bool = False
+    """Find the sides of openings in each keyframe's walls and put them in the graph."""
+    max_range_m: float = 3.5
+    """A jamb farther than this from the camera (horizontally) is not used, m: a wall's end is measured to a
+    centimetre or two nearer, while at 4 m the sensor's readings thin out and the end recedes."""
+    min_stretch_m: float = 0.3
+    """The measured wall stretch that ends at the jamb is at least this long, m."""
+    min_opening_m: float = 0.5
+    """... and the stretch seen through the wall beyond its end at least this wide (a doorway), m."""
+    touch_m: float = 0.15
+    """... beginning within this of the stretch's end, m."""
+    offset_gate_m: float = 0.1
+    """Largest offset difference between an observed jamb and its landmark, m (two doors' jambs on one wall
+    line are a door's width or more apart)."""
+    gap_gate_m: float = 0.3
+    """Largest gap between an observed jamb's extent (across its wall) and its landmark's, m: the jambs of
+    two walls' doors at the same place along a corridor stay apart."""
+
+
+@dataclass(frozen=True)
 class MapperConfig:
     """Sequence mapping: odometry, keyframes, the factor graph, association, the plan."""
 
@@ -378,6 +412,7 @@ class MapperConfig:
     graph: GraphConfig = field(default_factory=GraphConfig)
     association: AssociationConfig = field(default_factory=AssociationConfig)
     plan: PlanConfig = field(default_factory=PlanConfig)
+    jambs: JambConfig = field(default_factory=JambConfig)
     parse_workers: int = 1
     """Processes that parse keyframes beside the mapping loop (0: parse in the loop, one core)."""
     parse_queue: int = 1
@@ -434,6 +469,6 @@ def write_resolved(config: Config, out_dir: str | Path) -> Path:
     return path
 
 
-__all__ = ["AssociationConfig", "CameraConfig", "Config", "ConfigError", "GraphConfig", "KeyframeConfig",
+__all__ = ["AssociationConfig", "CameraConfig", "Config", "ConfigError", "GraphConfig", "JambConfig", "KeyframeConfig",
            "MapperConfig", "OdometryConfig", "PlanConfig", "SimulationConfig", "SourceConfig",
            "load_config", "write_resolved"]

@@ -39,6 +39,10 @@ import numpy as np
 from mapper.config import GraphConfig
 
 
+JAMB_ID_BASE = 1_000_000
+"""Landmark ids from here on are door jambs (:mod:`mapper.jambs`): planes like walls, with sigmas of their own."""
+
+
 def _gtsam():
     import gtsam
 
@@ -97,8 +101,12 @@ class WallGraph:
             sigmas = self._huber_scaled(sigmas, float(np.linalg.norm(residual / sigmas)))
         return gtsam.noiseModel.Diagonal.Sigmas(sigmas)
 
-    def _wall_sigmas(self, distance_m: float) -> np.ndarray:
+    def _wall_sigmas(self, distance_m: float, j: int = 0) -> np.ndarray:
+        """Sigmas (normal, normal, distance) of a measurement of landmark ``j`` at ``distance_m``: a wall's, or
+        from ``JAMB_ID_BASE`` on a door jamb's (:mod:`mapper.jambs`)."""
         c = self.config
+        if j >= JAMB_ID_BASE:
+            return np.array([c.jamb_normal_rad, c.jamb_normal_rad, c.jamb_distance_m + c.jamb_distance_per_m2 * distance_m**2])
         return np.array([c.wall_normal_rad, c.wall_normal_rad, c.wall_distance_m + c.wall_distance_per_m2 * distance_m**2])
 
     # -- building ------------------------------------------------------------------------------
@@ -351,7 +359,7 @@ class WallGraph:
         ``count``: ``d`` is the mean of this many measurements (its sigma / sqrt(count)).
         """
         measured = np.r_[np.asarray(normal_c, np.float64), -float(d)]
-        sigmas = self._wall_sigmas(abs(d))
+        sigmas = self._wall_sigmas(abs(d), j)
         sigmas[2] /= np.sqrt(count)
         noise = self._huber(sigmas, measured, pose, self._w(j))
         return _gtsam().OrientedPlane3Factor(measured, noise, self._x(k), self._w(j))

@@ -11,6 +11,7 @@ placed with odometry alone (no graph), so that a run shows what the graph buys.
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import logging
 import time
 from dataclasses import dataclass, field
@@ -19,7 +20,8 @@ import numpy as np
 
 from mapper.association import Landmark, associate, gap, manhattan_snap, relocalize, world_extent, world_offset
 from mapper.config import Config
-from mapper.graph import WallGraph
+from mapper.graph import JAMB_ID_BASE, WallGraph
+from mapper.jambs import observe_jambs
 from mapper.keyframe_parsing import KeyframeParser
 from mapper.observe import KeyframeObservation
 from mapper.odometry import RGBDOdometry, is_keyframe, motion_since
@@ -101,6 +103,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
     odometry = RGBDOdometry(source.intrinsics, mapper.odometry) if poses == "odometry" else None
     graph = WallGraph(mapper.graph)
     landmarks: list[Landmark] = []
+    jambs: list[Landmark] = []  # door jambs (mapper.jambs): plane landmarks across the walls, ids JAMB_ID_BASE + i
     observations: dict[int, KeyframeObservation] = {}
     timings: dict[str, list[float]] = {"odometry": [], "parse": [], "graph": [], "frame": []}
     frame_indices, stamps, anchors, odometry_poses = [], [], [], []
@@ -129,7 +132,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         saved = checkpoint.load_checkpoint(resume_from, fingerprint)
         (landmarks, observations, timings, frame_indices, stamps, anchors, odometry_poses, keyframes, odom,
          keyframe_odom, last_key, previous_gt, lost, lost_since_keyframe, doubt, world_from_odom, failures,
-         graph_odom, heights, corrections, submitted) = (saved[name] for name in _LOOP_STATE)
+         graph_odom, heights, corrections, submitted, jambs) = (saved[name] for name in _LOOP_STATE)
         graph = WallGraph.replay(mapper.graph, saved["graph_journal"])
         source.skipped.extend(saved["skipped"])
         if odometry is not None:
@@ -143,7 +146,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                  "last_key": last_key, "previous_gt": previous_gt, "lost": lost,
                  "lost_since_keyframe": lost_since_keyframe, "doubt": doubt, "world_from_odom": world_from_odom,
                  "failures": failures, "graph_odom": graph_odom, "heights": heights, "corrections": corrections,
-                 "submitted": submitted}  # every name of _LOOP_STATE, which the resume above unpacks
+                 "submitted": submitted, "jambs": jambs}  # every name of _LOOP_STATE, which the resume above unpacks
         state.update(fingerprint=fingerprint, graph_journal=graph.journal, skipped=list(source.skipped),
                      odometry=None if odometry is None else odometry.state())
         checkpoint.save_checkpoint(checkpoint_dir, state)
@@ -209,6 +212,7 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
             before = guess
             walls, guess = _associate_walls(observation, k, guess, graph, landmarks, mapper.association, doubtful)
             corrections["moved"] += guess is not before
+            walls += _associate_jambs(observe_jambs(observation, mapper.jambs), k, guess, graph, jambs, mapper)
         floor = None if observation is None or misread_floor else \
             (observation.floor_normal_c, -observation.camera_height_m)
         if floor is not None:
@@ -219,7 +223,8 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
         keyframes.append(k)
         graph_odom[k] = key_odom
         if walls:
-            corrections["merged"] += _merge_converged(graph, landmarks, {j for j, *_ in walls}, mapper)
+            corrections["merged"] += _merge_converged(graph, landmarks, {j for j, *_ in walls if j < JAMB_ID_BASE},
+                                                      mapper)
         timings["graph"].append(1000.0 * (time.perf_counter() - t1))
         if recorder is not None and key_frame is not None:
             recorder.keyframe(key_frame, observation, result[3] if len(result) > 3 else None, len(walls),
@@ -357,7 +362,7 @@ def frame_poses(frame_indices: list[int], anchors: list, odometry_poses: list[np
 
 _LOOP_STATE = ("landmarks", "observations", "timings", "frame_indices", "stamps", "anchors", "odometry_poses",
                "keyframes", "odom", "keyframe_odom", "last_key", "previous_gt", "lost", "lost_since_keyframe",
-               "doubt", "world_from_odom", "failures", "graph_odom", "heights", "corrections", "submitted")
+               "doubt", "world_from_odom", "failures", "graph_odom", "heights", "corrections", "submitted", "jambs")
 """The mapping loop's variables a checkpoint keeps (with the graph's journal and the odometry's memory)."""
 
 
@@ -448,6 +453,31 @@ def _associate_walls(observation: KeyframeObservation, k: int, guess: np.ndarray
     return walls, guess
 
 
+def _associate_jambs(observed: tuple, k: int, guess: np.ndarray, graph: WallGraph, jambs: list[Landmark],
+                     mapper) -> list:
+    """Match keyframe ``k``'s jambs (:func:`mapper.jambs.observe_jambs`) to jamb landmarks, new ones when
+    nothing matches; the graph's factors for them (landmark ids from ``JAMB_ID_BASE``)."""
+    if not observed:
+        return []
+    gates = dataclasses.replace(mapper.association, offset_gate_m=mapper.jambs.offset_gate_m,
+                                gap_gate_m=mapper.jambs.gap_gate_m)
+    current = _PosesOf(graph)
+    current[k] = guess
+    offsets = {lm.id: _landmark_offset(graph, lm, JAMB_ID_BASE + lm.id) for lm in jambs}
+    factors = []
+    for jamb in observed:
+        matched = associate(jamb, guess, jambs, offsets, lambda i: jambs[i].extent(current), gates)
+        if matched is None:
+            continue
+        i, axis, sign = matched
+        if i is None:
+            i = len(jambs)
+            jambs.append(Landmark(i, axis, sign))
+        jambs[i].observations.append((k, jamb))
+        factors.append((JAMB_ID_BASE + i, jambs[i].normal_w, jamb.normal_c, jamb.offset_m))
+    return factors
+
+
 def _world_from_first(observation: KeyframeObservation) -> np.ndarray:
     """world_from_camera of the first keyframe: its Manhattan axes, the floor at z = 0 below the camera."""
     up = observation.floor_normal_c
@@ -466,8 +496,9 @@ def _world_from_first(observation: KeyframeObservation) -> np.ndarray:
     return pose
 
 
-def _landmark_offset(graph: WallGraph, landmark: Landmark) -> float:
-    normal, offset = graph.wall(landmark.id)
+def _landmark_offset(graph: WallGraph, landmark: Landmark, key: int | None = None) -> float:
+    """The landmark's offset along its own normal; ``key``: its id in the graph, if not its own (a jamb's)."""
+    normal, offset = graph.wall(landmark.id if key is None else key)
     return float(offset * np.sign(normal @ landmark.normal_w))
 
 

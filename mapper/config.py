@@ -389,12 +389,17 @@ class JambConfig:
     max_range_m: float = 3.5
     """A jamb farther than this from the camera (horizontally) is not used, m: a wall's end is measured to a
     centimetre or two nearer, while at 4 m the sensor's readings thin out and the end recedes."""
-    min_stretch_m: float = 0.3
+    min_stretch_m: float = 0.15
     """The measured wall stretch that ends at the jamb is at least this long, m."""
     min_opening_m: float = 0.5
-    """... and the stretch seen through the wall beyond its end at least this wide (a doorway), m."""
+    """A doorway, the gap between two measured stretches of a wall, is at least this wide, m ..."""
+    max_opening_m: float = 2.5
+    """... and at most this wide, m ..."""
+    min_through_share: float = 0.3
+    """... and seen through over this share of its width at least (the rest: its far reveal, seen edge-on)."""
     touch_m: float = 0.15
-    """... beginning within this of the stretch's end, m."""
+    """A stretch's end with no stretch beyond is a jamb where a stretch seen through, ``min_opening_m`` wide,
+    begins within this of it, m."""
     offset_gate_m: float = 0.1
     """Largest offset difference between an observed jamb and its landmark, m (two doors' jambs on one wall
     line are a door's width or more apart)."""

@@ -38,13 +38,19 @@ def _stretches(pieces_c: np.ndarray, along_c: np.ndarray) -> list[tuple[float, f
 
 
 def observe_jambs(observation: KeyframeObservation, config: JambConfig) -> tuple[WallObservation, ...]:
-    """The jambs keyframe ``observation`` saw: ends of measured wall stretches next to a seen-through opening.
+    """The jambs keyframe ``observation`` saw: ends of measured wall stretches beside a doorway.
 
-    A measured stretch (on the wall's own pixels) at least ``min_stretch_m``
-    long ends at a jamb where a stretch the frame saw through, at least
-    ``min_opening_m`` wide, begins within ``touch_m`` of its end; the edge
-    must lie within ``max_range_m`` of the camera (horizontally), where the
-    wall's end is measured to a centimetre or two.
+    A doorway is a gap between two measured stretches of one wall (on the
+    wall's own pixels), ``min_opening_m`` to ``max_opening_m`` wide, that the
+    frame saw through over at least ``min_through_share`` of its width: both
+    of the gap's ends are jambs (seen along a corridor, the rays through a
+    door's far part meet its far reveal, not the room behind, so the stretch
+    seen through does not reach the far side). A stretch's end with no
+    stretch beyond is a jamb where a stretch seen through, at least
+    ``min_opening_m`` wide, begins within ``touch_m`` of it. Each stretch
+    must be at least ``min_stretch_m`` long and each jamb lie within
+    ``max_range_m`` of the camera (horizontally), where a wall's end is
+    measured to a centimetre or two.
 
     Returns
     -------
@@ -62,22 +68,31 @@ def observe_jambs(observation: KeyframeObservation, config: JambConfig) -> tuple
         normal_c = np.asarray(wall.normal_c, np.float64)
         along_c = np.cross(up_c, normal_c)
         along_c /= np.linalg.norm(along_c)
-        openings = [(lo, hi) for lo, hi, _, _ in _stretches(wall.through_c, along_c) if hi - lo >= config.min_opening_m]
-        if not openings:
-            continue
-        for lo, hi, p_lo, p_hi in _stretches(wall.measured_c, along_c):
+        through = [(lo, hi) for lo, hi, _, _ in _stretches(wall.through_c, along_c)]
+        measured = sorted(_stretches(wall.measured_c, along_c), key=lambda piece: piece[0])
+        ends = []  # (point, side): side +1 where the opening lies beyond the end, -1 before it
+        for k, (lo, hi, p_lo, p_hi) in enumerate(measured):
             if hi - lo < config.min_stretch_m:
                 continue
-            for s, point, side in ((hi, p_hi, 1.0), (lo, p_lo, -1.0)):
-                # The opening must begin at this end, on its far side (beyond hi, or before lo).
-                touching = any(abs((o_lo if side > 0 else o_hi) - s) <= config.touch_m for o_lo, o_hi in openings)
-                if not touching:
-                    continue
-                horizontal = point - (point @ up_c) * up_c
-                if np.linalg.norm(horizontal) > config.max_range_m:
-                    continue
-                jamb_normal = side * along_c
-                extent = np.stack([point - ACROSS_M * normal_c, point + ACROSS_M * normal_c])[None]
-                jambs.append(WallObservation(jamb_normal, float(jamb_normal @ point), extent, wall.z_range_m,
-                                             wall.points, measured_c=extent))
+            for side, s, point, neighbour in ((1.0, hi, p_hi, measured[k + 1] if k + 1 < len(measured) else None),
+                                              (-1.0, lo, p_lo, measured[k - 1] if k > 0 else None)):
+                if neighbour is not None:
+                    a, b = (s, neighbour[0]) if side > 0 else (neighbour[1], s)
+                    seen = sum(max(0.0, min(b, t1) - max(a, t0)) for t0, t1 in through)
+                    if config.min_opening_m <= b - a <= config.max_opening_m and \
+                            seen >= config.min_through_share * (b - a):
+                        ends.append((point, side))
+                else:
+                    begins = [(t0, t1) for t0, t1 in through if t1 - t0 >= config.min_opening_m and
+                              abs((t0 if side > 0 else t1) - s) <= config.touch_m]
+                    if begins:
+                        ends.append((point, side))
+        for point, side in ends:
+            horizontal = point - (point @ up_c) * up_c
+            if np.linalg.norm(horizontal) > config.max_range_m:
+                continue
+            jamb_normal = side * along_c
+            extent = np.stack([point - ACROSS_M * normal_c, point + ACROSS_M * normal_c])[None]
+            jambs.append(WallObservation(jamb_normal, float(jamb_normal @ point), extent, wall.z_range_m,
+                                         wall.points, measured_c=extent))
     return tuple(jambs)

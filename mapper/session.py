@@ -76,6 +76,8 @@ class MapResult:
     graph_size: dict = field(default_factory=dict)
     """The factor graph's size: wall measurements in it ('wall_factors') and those left out because the
     same wall was measured from nearly the same place just before ('wall_measurements_thinned')."""
+    jambs: dict = field(default_factory=dict)
+    """Door jambs (``mapper.jambs``): landmarks ('landmarks') and keyframe measurements of them ('measured')."""
 
 
 def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", every: int = 1,
@@ -316,7 +318,8 @@ def map_sequence(source: FrameSource, config: Config, poses: str = "odometry", e
                   "wall_measurements_thinned": graph.thinned}
     return MapResult(plan, plan_odometry, frame_indices, np.array(stamps), np.array(world_poses),
                      np.array(odometry_world), keyframes, len(landmarks), lost, failures, timings, corrections,
-                     tracking, graph_size)
+                     tracking, graph_size, {"landmarks": len(jambs),
+                                            "measured": sum(len(lm.observations) for lm in jambs)})
 
 
 def frame_poses(frame_indices: list[int], anchors: list, odometry_poses: list[np.ndarray],

@@ -32,8 +32,11 @@ def keyframe(*walls):
     return KeyframeObservation(0, UP_C, 1.4, None, tuple(walls), np.zeros((0, 3)))
 
 
-def test_the_two_sides_of_a_doorway_seen_through_are_jambs_across_the_wall():
-    jambs = observe_jambs(keyframe(facing_wall([(-2.0, -0.5), (0.4, 2.0)], [(-0.5, 0.4)])), JambConfig(enabled=True))
+@pytest.mark.parametrize("through", [[(-0.5, 0.4)], [(-0.5, -0.1)]], ids=["seen through", "far part edge-on"])
+def test_the_two_sides_of_a_doorway_seen_through_are_jambs_across_the_wall(through):
+    # Seen along a corridor, the rays through a door's far part meet its far reveal: the stretch seen through
+    # stops short of the far side, which is still the end of the next measured stretch.
+    jambs = observe_jambs(keyframe(facing_wall([(-2.0, -0.5), (0.4, 2.0)], through)), JambConfig(enabled=True))
     assert len(jambs) == 2
     by_side = {round(float(j.normal_c[0])): j for j in jambs}
     # The jamb's normal runs along the wall into the opening; its plane passes through the stretch's end.
@@ -44,15 +47,20 @@ def test_the_two_sides_of_a_doorway_seen_through_are_jambs_across_the_wall():
         assert abs(a[0] - b[0]) < 1e-9 and min(a[2], b[2]) < 2.0 < max(a[2], b[2]) and abs(b[2] - a[2]) < 0.2
 
 
-@pytest.mark.parametrize("case", ["no opening", "narrow gap", "short stretch", "far away", "opening elsewhere"])
+@pytest.mark.parametrize("case", ["no opening", "barely seen through", "narrow gap", "wide gap", "short stretch",
+                                  "far away", "opening elsewhere"])
 def test_a_wall_end_is_no_jamb_without_a_doorway_seen_through_beside_it(case):
     measured, through, depth = [(-2.0, -0.5), (0.4, 2.0)], [(-0.5, 0.4)], 2.0
     if case == "no opening":  # the stretch ends where the view ends, or where something in front hides it
         through = []
     elif case == "narrow gap":  # a gap in the readings, not a doorway
         measured, through = [(-2.0, -0.1), (0.2, 2.0)], [(-0.1, 0.2)]
+    elif case == "barely seen through":  # a gap in the wall's readings (something in front), not a doorway
+        through = [(-0.5, -0.4)]
+    elif case == "wide gap":  # two walls' ends far apart: no door between them
+        measured, through = [(-3.0, -1.5), (1.5, 3.0)], [(-1.5, 1.5)]
     elif case == "short stretch":  # a sliver of wall is no reliable end
-        measured = [(-0.7, -0.5), (0.4, 0.6)]
+        measured = [(-0.6, -0.5), (0.4, 0.5)]
     elif case == "far away":
         depth = 4.0
     elif case == "opening elsewhere":

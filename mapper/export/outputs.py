@@ -41,7 +41,7 @@ def map_summary(result, source, poses: str, seconds: float) -> dict:
             "landmarks": result.landmarks, "walls": len(result.plan.walls), "rooms": len(result.plan.rooms),
             "doors": len(result.plan.doors), "lost_frames": result.lost_frames,
             "slip_corrections": dict(result.corrections), "tracking": dict(result.tracking),
-            "graph": dict(result.graph_size),
+            "graph": dict(result.graph_size), "jambs": dict(result.jambs),
             "parse_failures": [{"index": i, "reason": r} for i, r in result.parse_failures],
             "skipped": [{"index": s.index, "reason": s.reason} for s in source.skipped],
             "source_notes": list(source.notes),

@@ -370,13 +370,21 @@ def block_mean_depth(depth_m: np.ndarray, size: tuple[int, int], max_jump: float
     height, width = depth.shape
     if (width // 2, height // 2) != tuple(size):
         return nearest
-    blocks = depth[:size[1] * 2, :size[0] * 2].reshape(size[1], 2, size[0], 2).transpose(0, 2, 1, 3)
-    blocks = blocks.reshape(size[1], size[0], 4)
-    valid = blocks > 0
-    count = valid.sum(axis=-1)
-    mean = np.where(valid, blocks, 0.0).sum(axis=-1) / np.maximum(count, 1)
-    spread = np.where(valid, blocks, -np.inf).max(axis=-1) - np.where(valid, blocks, np.inf).min(axis=-1)
-    agree = (count >= 2) & (spread <= max_jump * mean)
+    rows, cols = size[1] * 2, size[0] * 2
+    # The four readings of each block as four strided views (no copies of the whole image).
+    quarters = [depth[i:rows:2, j:cols:2] for i in (0, 1) for j in (0, 1)]
+    count = np.zeros(quarters[0].shape, np.float32)
+    total = np.zeros(quarters[0].shape, np.float32)
+    high = np.zeros(quarters[0].shape, np.float32)
+    low = np.full(quarters[0].shape, np.inf, np.float32)
+    for quarter in quarters:
+        valid = quarter > 0
+        count += valid
+        total += quarter  # a missing reading is 0 and adds nothing
+        np.maximum(high, quarter, out=high)
+        np.minimum(low, np.where(valid, quarter, np.inf), out=low)
+    mean = total / np.maximum(count, 1.0)
+    agree = (count >= 2) & (high - low <= max_jump * mean)
     return np.where(agree, mean, nearest).astype(np.float32)
 
 

@@ -60,6 +60,8 @@ class WallGraph:
         self._isam = gtsam.ISAM2(params)
         self._keyframes: list[int] = []
         self._floor_z: float | None = None  # the floor's height in the world: where the first keyframe saw it
+        self._floor_piece: int | None = None  # with GraphConfig.floor_landmark_keyframes: the floor landmark in use
+        self._floor_seen = 0  # ... and how many keyframes have measured it
         self._anchors: dict[int, _Anchor] = {}  # wall j (every wall in the graph): its latest factor
         self.thinned = 0  # wall measurements left out of the graph (GraphConfig.tie_spacing_m)
         self.wall_factors = 0  # wall measurements in it
@@ -89,6 +91,10 @@ class WallGraph:
     @staticmethod
     def _w(j: int) -> int:
         return _gtsam().symbol("w", j)
+
+    @staticmethod
+    def _f(m: int) -> int:
+        return _gtsam().symbol("f", m)
 
     # -- noise models ---------------------------------------------------------------------------
     def _huber(self, sigmas: np.ndarray, measured: np.ndarray, pose, key: int):
@@ -172,7 +178,10 @@ class WallGraph:
             normal, d = floor_c
             if self._floor_z is None:
                 self._floor_z = float(world_from_camera_guess[2][3]) + float(d)
-            graph.add(self._floor_factor(k, pose, normal, -float(d), c.floor_normal_rad, c.floor_distance_m))
+            if c.floor_landmark_keyframes > 0:
+                self._floor_landmark_factors(k, pose, normal, float(d), graph, values)
+            else:
+                graph.add(self._floor_factor(k, pose, normal, -float(d), c.floor_normal_rad, c.floor_distance_m))
         elif self._floor_z is not None and eye_height_m is not None and c.eye_height_m > 0:
             # No floor in view (a blank wall, a window): the camera is still carried at about the usual height,
             # which keeps a drifting odometry from sinking it through the floor. Up in the camera frame is taken
@@ -276,6 +285,56 @@ class WallGraph:
         graph.add(self._wall_factor(k, j, normal_c, d, self._isam.calculateEstimatePose3(self._x(k))))
         self.wall_factors += 1
         self._isam.update(graph, gtsam.Values())
+
+    def _floor_landmark_factors(self, k: int, pose, normal_c: np.ndarray, d: float, graph, values) -> None:
+        """Keyframe ``k``'s floor (n . x = d, camera frame) as an ``OrientedPlane3Factor`` on a floor landmark.
+
+        The floor is a chain of landmarks (``GraphConfig.floor_landmark_keyframes``), each an OrientedPlane3
+        ``F(m)`` with its normal held along the world's up (``OrientedPlane3DirectionPrior``) and measured by
+        that many keyframes; the keyframe that starts the next one measures both, which joins them. A single
+        floor landmark would join every keyframe of the map and sit at the root of iSAM2's Bayes tree, so
+        that every update reached the whole tree (0.1 -> 2.2 ms from 100 to 1,000 keyframes); a piece joins
+        only the keyframes of its stretch of path, and the update stays flat.
+        """
+        gtsam = _gtsam()
+        c = self.config
+        measured = np.r_[np.asarray(normal_c, np.float64), -d]
+        sigmas = np.array([c.floor_normal_rad, c.floor_normal_rad, c.floor_distance_m])
+        up = np.array([0.0, 0.0, 1.0])
+        if self._floor_piece is None or self._floor_seen >= c.floor_landmark_keyframes:
+            if self._floor_piece is not None:  # the handover: this keyframe measures the old piece too
+                graph.add(gtsam.OrientedPlane3Factor(measured, self._huber(sigmas, measured, pose, self._f(self._floor_piece)),
+                                                     self._x(k), self._f(self._floor_piece)))
+            self._floor_piece = 0 if self._floor_piece is None else self._floor_piece + 1
+            self._floor_seen = 0
+            offset = _offset_along(_plane_to_world(pose, normal_c, d), up)
+            values.insert(self._f(self._floor_piece), gtsam.OrientedPlane3(gtsam.Unit3(up), -offset))
+            graph.add(gtsam.OrientedPlane3DirectionPrior(self._f(self._floor_piece), np.r_[up, 0.0],
+                                                         gtsam.noiseModel.Isotropic.Sigma(2, c.manhattan_rad)))
+            graph.add(self._floor_height_prior(self._floor_piece))
+            noise = gtsam.noiseModel.Diagonal.Sigmas(sigmas)  # the piece is new: nothing to weigh it against
+        else:
+            noise = self._huber(sigmas, measured, pose, self._f(self._floor_piece))
+        graph.add(gtsam.OrientedPlane3Factor(measured, noise, self._x(k), self._f(self._floor_piece)))
+        self._floor_seen += 1
+
+    def _floor_height_prior(self, m: int):
+        """Floor landmark ``m`` at the world's floor height (``floor_height_m`` sigma): the pieces are one floor.
+
+        GTSAM's Python binding has no prior factor on an OrientedPlane3, so it is a ``CustomFactor`` on the
+        plane's distance, whose derivative by the plane's tangent (two for the normal, one for the distance)
+        is [0, 0, 1]. Without it each piece would take the height its keyframes drifted to.
+        """
+        gtsam = _gtsam()
+        target = -float(self._floor_z)  # GTSAM's plane n . x + d = 0: d = -height for n = up
+
+        def error(factor, values, jacobians):
+            plane = values.atOrientedPlane3(factor.keys()[0])
+            if jacobians is not None:
+                jacobians[0] = np.array([[0.0, 0.0, 1.0]])
+            return np.array([plane.distance() - target])
+
+        return gtsam.CustomFactor(gtsam.noiseModel.Isotropic.Sigma(1, self.config.floor_height_m), [self._f(m)], error)
 
     def _floor_factor(self, k: int, pose, normal_c: np.ndarray, height_m: float, normal_sigma_rad: float,
                       height_sigma_m: float, robust: bool = True):
@@ -388,7 +447,12 @@ class WallGraph:
 
     def floor(self) -> tuple[np.ndarray, float] | None:
         """The floor, n . x = o (n is z), once a keyframe has seen it, else None."""
-        return None if self._floor_z is None else (np.array([0.0, 0.0, 1.0]), self._floor_z)
+        if self._floor_z is None:
+            return None
+        if self._floor_piece is not None:
+            plane = self._plane(self._f(self._floor_piece))
+            return np.array([0.0, 0.0, 1.0]), _offset_along(plane, np.array([0.0, 0.0, 1.0]))
+        return np.array([0.0, 0.0, 1.0]), self._floor_z
 
     @property
     def keyframes(self) -> list[int]:

@@ -67,12 +67,14 @@ def observe_walls(world_from_camera):
     return out
 
 
-def test_wall_graph_corrects_odometry_drift():
+@pytest.mark.parametrize("floor_landmark_keyframes", [0, 4], ids=["floor unary", "floor landmarks"])
+def test_wall_graph_corrects_odometry_drift(floor_landmark_keyframes):
     truth = [pose(20 * k, 3 + 1.2 * np.cos(0.35 * k), 2 + 0.8 * np.sin(0.35 * k)) for k in range(18)]
     drift = np.eye(4)
     drift[:3, :3] = Rotation.from_euler("z", 1.5, degrees=True).as_matrix()  # 1.5 deg of yaw error per step
     drift[:3, 3] = (0.02, -0.01, 0.0)
-    graph = WallGraph(GraphConfig(wall_distance_m=0.03))  # exact walls here: the sensor's own 3 cm, not the parser's
+    # Exact walls here: the sensor's own 3 cm, not the parser's.
+    graph = WallGraph(GraphConfig(wall_distance_m=0.03, floor_landmark_keyframes=floor_landmark_keyframes))
     odometry_pose = truth[0].copy()
     odometry_poses = [odometry_pose.copy()]
     for k, world_from_camera in enumerate(truth):
@@ -90,6 +92,14 @@ def test_wall_graph_corrects_odometry_drift():
     odometry_error = max(np.linalg.norm(odometry_poses[k][:3, 3] - truth[k][:3, 3]) for k in range(18))
     assert odometry_error > 0.3  # the drift is real ...
     assert graph_error < 0.05  # ... and the walls take it out
+    def tilt_deg(poses):  # the largest angle between a keyframe's up (seen from it) and the truth's
+        return max(np.degrees(np.arccos(np.clip(poses[k][2, :3] @ truth[k][2, :3], -1, 1))) for k in range(18))
+
+    # The drift turns the camera about its optical axis, which tilts it; the floor holds every keyframe
+    # level, as a unary factor or as landmarks.
+    assert tilt_deg(odometry_poses) > 5 and tilt_deg(optimized) < 2
+    normal, offset = graph.floor()
+    assert np.allclose(normal, [0, 0, 1]) and abs(offset) < 0.01  # the floor stays at z = 0
     for j, (axis, sign, coordinate) in enumerate(ROOM):
         normal, offset = graph.wall(j)
         assert abs(normal[axis] - sign) < 1e-3 and abs(offset - sign * coordinate) < 0.03

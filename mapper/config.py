@@ -232,10 +232,13 @@ class GraphConfig:
     the wall's own factor already measures."""
     floor_normal_rad: float = 0.01
     """Direction error of the measured floor, rad (large, well-fitted plane)."""
-    floor_landmark_keyframes: int = 0
-    """0: each keyframe's floor is a unary factor on its pose against the world's floor plane (where the first
-    keyframe saw it); N > 0: the floor is a chain of OrientedPlane3 landmarks, each measured by N keyframes
-    (``OrientedPlane3Factor``), the keyframe that starts the next measuring both (WallGraph._floor_landmark_factors)."""
+    floor_landmark_keyframes: int = 30
+    """N > 0: the floor is a chain of OrientedPlane3 landmarks, each measured by N keyframes
+    (``OrientedPlane3Factor``), the keyframe that starts the next measuring both (WallGraph._floor_landmark_factors);
+    0: each keyframe's floor is a unary factor on its pose against the world's floor plane (where the first
+    keyframe saw it). On eleven tours the two agree to 0.06 cm of ATE (one building 0.24) and 0.004 of room
+    IoU, walls identical; iSAM2's update stays flat with both (0.07-0.15 against 0.06-0.13 ms per update
+    over 1,128 keyframes, the graph replayed)."""
     floor_height_m: float = 0.005
     """With floor landmarks: how far a piece of the floor may sit above or below the world's floor (where the
     first keyframe saw it), m: one level floor, to a few millimetres over a storey."""

@@ -1,16 +1,21 @@
 """The factor graph: keyframe poses and wall planes, optimized incrementally with iSAM2.
 
 Variables: ``X(k)`` a Pose3 per keyframe (world_from_camera), ``W(j)`` an
-OrientedPlane3 per wall landmark. The floor is a known plane (z = 0 in a
-mapping run, where the first keyframe's floor defines the world), so it is
-not a variable: each keyframe's floor is a unary factor on its pose
+OrientedPlane3 per wall landmark (door jambs too, from ``JAMB_ID_BASE``), and
+``F(m)`` an OrientedPlane3 per piece of the floor: the floor is a chain of
+landmarks, each measured by ``GraphConfig.floor_landmark_keyframes``
+keyframes, so that no variable joins every keyframe of the map
+(:meth:`WallGraph._floor_landmark_factors`); with 0 the floor is the known
+plane z = 0 instead and each keyframe's floor a unary factor on its pose
 (:meth:`WallGraph._floor_factor`).
 Factors:
 
 - a prior on the first keyframe (it defines the world frame: z up, x and y
   along its Manhattan axes, the floor at z = 0);
 - ``BetweenFactorPose3`` from odometry between consecutive keyframes;
-- the floor a keyframe's parse found: its tilt and height, Huber-weighted;
+- the floor a keyframe's parse found, Huber-weighted: an ``OrientedPlane3Factor``
+  on its floor piece, whose normal an ``OrientedPlane3DirectionPrior`` holds
+  along up and whose height a ``CustomFactor`` holds at the world's floor;
 - ``OrientedPlane3Factor`` for every wall a keyframe's parse found,
   Huber-weighted: GTSAM 4.3's Python binding of this factor takes only a
   Gaussian noise model (``noiseModel.Robust`` is refused), so the Huber

@@ -697,12 +697,14 @@ def test_a_keyframe_without_floor_is_held_near_the_usual_camera_height():
     assert abs(off.pose(1)[2, 3] - 0.8) < 0.05
 
 
-def test_the_floor_places_a_keyframes_tilt_and_height_and_leaves_its_heading_and_position_alone():
-    """The floor is a unary factor on the pose: 3 of its 6 directions. The (loose) link puts a keyframe
-    tilted 4 deg and 0.3 m too high; its floor takes the tilt and the height out. The heading and the
-    horizontal position stay the link's, though the guess the floor factor is built at is 10 deg and
-    0.5 m away from them."""
-    graph = WallGraph(GraphConfig())
+@pytest.mark.parametrize("floor_landmark_keyframes", [0, 30], ids=["floor unary", "floor landmarks"])
+def test_the_floor_places_a_keyframes_tilt_and_height_and_leaves_its_heading_and_position_alone(
+        floor_landmark_keyframes):
+    """The floor measures 3 of a pose's 6 directions (as a unary factor exactly; as a landmark too). The
+    (loose) link puts a keyframe tilted 4 deg and 0.3 m too high; its floor takes the tilt and the height
+    out. The heading and the horizontal position stay the link's, though the guess the floor factor is
+    built at is 10 deg and 0.5 m away from them."""
+    graph = WallGraph(GraphConfig(floor_landmark_keyframes=floor_landmark_keyframes))
     first = pose(0.0, 1.0, 1.0, z=1.4)
     up_c = np.linalg.inv(first)[:3, :3] @ np.array([0.0, 0.0, 1.0])
     graph.add_keyframe(0, first, floor_c=(up_c, -1.4))
@@ -717,7 +719,7 @@ def test_the_floor_places_a_keyframes_tilt_and_height_and_leaves_its_heading_and
     assert abs(placed[2, 3] - 1.4) < 0.01 and np.allclose(placed[:2, 3], linked[:2, 3], atol=0.01)
     assert np.degrees(np.arccos(np.clip(placed[:3, 2] @ truth[:3, 2], -1, 1))) < 0.5  # the view axis: untilted
     normal, offset = graph.floor()
-    assert np.allclose(normal, [0.0, 0.0, 1.0]) and abs(offset) < 1e-9
+    assert np.allclose(normal, [0.0, 0.0, 1.0]) and abs(offset) < (1e-9 if floor_landmark_keyframes == 0 else 0.005)
 
 
 def test_a_wall_measured_again_from_nearly_the_same_place_enters_the_graph_only_once_the_camera_moved():

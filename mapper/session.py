@@ -23,7 +23,7 @@ from mapper.config import Config
 from mapper.graph import JAMB_ID_BASE, WallGraph
 from mapper.jambs import observe_jambs
 from mapper.keyframe_parsing import KeyframeParser
-from mapper.observe import KeyframeObservation
+from mapper.observe import KeyframeObservation, WallObservation
 from mapper.odometry import RGBDOdometry, is_keyframe, motion_since
 from mapper.plan import FloorPlan, WallEvidence, build_plan
 from mapper.poses import blend_poses
@@ -442,18 +442,23 @@ def _associate_walls(observation: KeyframeObservation, k: int, guess: np.ndarray
         guess = guess.copy()
         guess[:2, 3] += shift  # the link to the previous keyframe stays: the graph spreads the correction
     current[k] = guess
-    walls = []
-    for wall in observation.walls:
-        matched = associate(wall, guess, landmarks, offsets, extent_of, config)
-        if matched is None:
-            continue
-        j, axis, sign = matched
-        if j is None:
-            j = len(landmarks)
-            landmarks.append(Landmark(j, axis, sign))
-        landmarks[j].observations.append((k, wall))
-        walls.append((j, landmarks[j].normal_w, wall.normal_c, wall.offset_m))
-    return walls, guess
+    walls = [_observe_landmark(wall, k, guess, landmarks, offsets, extent_of, config) for wall in observation.walls]
+    return [factor for factor in walls if factor is not None], guess
+
+
+def _observe_landmark(observed: WallObservation, k: int, guess: np.ndarray, landmarks: list[Landmark],
+                      offsets: dict, extent_of, config, key_base: int = 0) -> tuple | None:
+    """Give keyframe ``k``'s ``observed`` plane to the landmark it matches (a new one when none does); its
+    graph factor (landmark key, world axis, normal_c, offset), keys from ``key_base``; None if not Manhattan."""
+    matched = associate(observed, guess, landmarks, offsets, extent_of, config)
+    if matched is None:
+        return None
+    j, axis, sign = matched
+    if j is None:
+        j = len(landmarks)
+        landmarks.append(Landmark(j, axis, sign))
+    landmarks[j].observations.append((k, observed))
+    return key_base + j, landmarks[j].normal_w, observed.normal_c, observed.offset_m
 
 
 def _associate_jambs(observed: tuple, k: int, guess: np.ndarray, graph: WallGraph, jambs: list[Landmark],
@@ -467,18 +472,9 @@ def _associate_jambs(observed: tuple, k: int, guess: np.ndarray, graph: WallGrap
     current = _PosesOf(graph)
     current[k] = guess
     offsets = {lm.id: _landmark_offset(graph, lm, JAMB_ID_BASE + lm.id) for lm in jambs}
-    factors = []
-    for jamb in observed:
-        matched = associate(jamb, guess, jambs, offsets, lambda i: jambs[i].extent(current), gates)
-        if matched is None:
-            continue
-        i, axis, sign = matched
-        if i is None:
-            i = len(jambs)
-            jambs.append(Landmark(i, axis, sign))
-        jambs[i].observations.append((k, jamb))
-        factors.append((JAMB_ID_BASE + i, jambs[i].normal_w, jamb.normal_c, jamb.offset_m))
-    return factors
+    factors = [_observe_landmark(jamb, k, guess, jambs, offsets, lambda i: jambs[i].extent(current), gates,
+                                 JAMB_ID_BASE) for jamb in observed]
+    return [factor for factor in factors if factor is not None]
 
 
 def _world_from_first(observation: KeyframeObservation) -> np.ndarray:

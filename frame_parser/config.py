@@ -218,6 +218,49 @@ class WallsConfig:
 
 
 @dataclass(frozen=True)
+class FarFloorConfig:
+    """Ours: the floor seen in colour beyond the sensor's range, and far walls where it ends
+    (:mod:`frame_parser.far_floor`; the paper's fourth failure case)."""
+
+    enabled: bool = True
+    """False: no far floor and no far walls (the paper)."""
+    bins: tuple[int, int, int] = (16, 8, 8)
+    """Colour histogram bins over hue, saturation, value (powers of two)."""
+    window_px: int = 5
+    """The floor-likeness is averaged over this square window, px."""
+    likeness: float = 0.7
+    """A pixel looks like floor above this histogram ratio (0.5: as like floor as anything else)."""
+    reference_depth_m: float = 2.0
+    """The floor's colour is taken from its readings beyond this depth (the far part), when enough, m."""
+    min_floor_px: int = 2000
+    """Fewest floor readings for a colour model."""
+    floor_band_rel: float = 0.05
+    """A reading within this fraction of the floor's depth along its ray is floor (continues a run)."""
+    max_gap_px: int = 6
+    """A run of floor goes on over fewer rows than this that do not look like floor, px."""
+    end_rows: int = 10
+    """The run's end: this many rows above it ...,"""
+    end_floor_share: float = 0.2
+    """... at most this share of them floor-like, and as few read (what stands there is beyond range)."""
+    min_run_px: int = 3
+    """Fewest rows of unread floor above a column's floor readings for a boundary point."""
+    beyond_rel: float = 0.05
+    """A boundary point lies beyond the sensor's farthest reading by this fraction of it."""
+    max_depth_m: float = 20.0
+    """Boundary points farther than this are dropped (the floor near the horizon), m."""
+    min_columns: int = 12
+    """Fewest boundary points (image columns) on one Manhattan line for a far wall."""
+    line_tolerance_rel: float = 0.04
+    """A boundary point lies on a line x = c (y = c) within this fraction of its x (y), ..."""
+    line_tolerance_m: float = 0.05
+    """... and never less than this, m."""
+    max_gap_rel: float = 0.15
+    """A far wall's points split into segments at gaps wider than this fraction of its distance."""
+    observed_rel: float = 0.04
+    """A far wall this close to an observed or backdrop wall (fraction of its distance) is dropped."""
+
+
+@dataclass(frozen=True)
 class IntervalsConfig:
     """Sec. II-E: end points of the horizontal field of view's intervals."""
 
@@ -263,6 +306,9 @@ class LayoutConfig:
     """... and, if it lies on a fitted plane, that plane's normal is within this of the wall's, degrees."""
     pixel_stride: int = 2
     """Cost evaluation uses every n-th pixel in both directions (speed)."""
+    far_floor_weight: float = 1.0
+    """Weight of a far-floor pixel (:mod:`frame_parser.far_floor`) against a wall that would stand
+    in front of it, as of a reading seen through the wall (ours)."""
     default_ceiling_height_m: float = 0.0
     """Ceiling assumed for the 2.5D model when none was seen (raised to the highest wall point), m;
     0 = none: walls rise out of the image."""
@@ -276,6 +322,7 @@ class ParserConfig:
     planes: PlanesConfig = field(default_factory=PlanesConfig)
     manhattan: ManhattanConfig = field(default_factory=ManhattanConfig)
     walls: WallsConfig = field(default_factory=WallsConfig)
+    far_floor: FarFloorConfig = field(default_factory=FarFloorConfig)
     intervals: IntervalsConfig = field(default_factory=IntervalsConfig)
     layout: LayoutConfig = field(default_factory=LayoutConfig)
 

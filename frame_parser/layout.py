@@ -118,6 +118,7 @@ def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, plane_labels: n
                             np.ones((1, len(walls.walls)), bool)])  # (P + 1, n_w); row -1: no plane
     if agrees is None:
         agrees = np.ones((1, len(walls.walls)), bool)
+    agrees[:, [wall.far for wall in walls.walls]] = False  # nothing read lies on a far wall (ours)
     # The first wall of least residual (argmin's choice on ties); observed in depth_m's precision.
     shape = np.shape(depth_m)
     best = _best_wall(np.ascontiguousarray(t.reshape(len(t), -1)), np.ascontiguousarray(observed).ravel(),
@@ -342,13 +343,15 @@ def solve_chain(costs: np.ndarray, transitions: np.ndarray) -> tuple[np.ndarray,
 
 def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet, frame: ManhattanFrame,
                    walls: WallSet, intervals: Intervals, config: LayoutConfig,
-                   sensor: SensorConfig | None = None) -> Layout:
+                   sensor: SensorConfig | None = None, far_floor: np.ndarray | None = None) -> Layout:
     """Per-pixel best walls, interval costs and the optimal labelling (Sec. II-F).
 
     The sensor's disparity noise (``depth_noise_coeff_per_m``, 1/m) sets the
     band within which a pixel agrees with a wall (``pixel_band_sigmas`` of it,
     never tighter than the plane fitting's own band); its range and grazing
-    angle say where a missing reading speaks against a wall.
+    angle say where a missing reading speaks against a wall. ``far_floor`` (H, W) bool: pixels
+    without depth seen in colour to be floor beyond the sensor's range
+    (:mod:`frame_parser.far_floor`); each counts ``far_floor_weight`` against a wall in front of it.
     """
     sensor = sensor or SensorConfig()
     rotation = frame.camera_from_manhattan
@@ -379,6 +382,9 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
             in_band = (theta > a0) & (theta < a1)
             measurable[:, in_band] |= seeing[:, None] & (t[:, in_band] >= sensor.min_range_m)
     penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config, measurable)
+    if far_floor is not None and config.cost == "occlusion":
+        beyond = np.flatnonzero(far_floor[::stride, ::stride].ravel())
+        penalty[:, beyond] = config.far_floor_weight  # a wall in front of the floor seen beyond it: seen through
     # A wall is a legal label on an interval only if it is in front of the camera at both end points.
     ends = intervals.direction(intervals.edges_rad)  # (n_i + 1, 2)
     in_front = np.stack([wall.position_m / np.where(np.abs(ends[:, wall.axis]) > 1e-12, ends[:, wall.axis], 1e-12) > 0

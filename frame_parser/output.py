@@ -6,7 +6,9 @@ none was seen); walls with their camera-frame plane (n . x = d, n toward the
 camera), Manhattan axis, backdrop flag (not observed) and observed segments
 ``[x0, y0, x1, y1]`` in the Manhattan frame (camera at the origin, z up,
 metres) — for a ``blind`` wall (a hypothesis where the image's side has no
-reading, nearer than the sensor reads) the band it would fill; the labelled
+reading, nearer than the sensor reads) the band it would fill, for a ``far``
+wall (where the floor seen in colour beyond the sensor's range ends) the
+stretch where it does; the labelled
 intervals; per-stage timings; ``ok`` and ``reason``.
 """
 
@@ -49,7 +51,8 @@ def parse_to_dict(parse) -> dict:
                 segments.append(_round(np.concatenate([a, b])))
             out["walls"].append({"id": wall.wall_id, "normal_c": _round(wall.normal_c(m.camera_from_manhattan)),
                                  "offset_m": round(wall.offset_m, 4), "axis": "xy"[wall.axis],
-                                 "backdrop": wall.backdrop, "blind": wall.blind, "segments": segments,
+                                 "backdrop": wall.backdrop, "blind": wall.blind, "far": wall.far,
+                                 "segments": segments,
                                  "z_range_m": _round(np.array(wall.z_range_m))})
     if parse.layout is not None:
         out["intervals"] = [{"start_rad": round(a, 5), "end_rad": round(b, 5), "wall": int(j)}

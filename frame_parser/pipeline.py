@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from frame_parser.config import ParserConfig, SensorConfig
+from frame_parser.far_floor import FarFloor, find_far_floor
 from frame_parser.frame import RGBDFrame
 from frame_parser.intervals import Intervals, divide_field_of_view
 from frame_parser.layout import Layout, extract_layout, render_layout
@@ -22,7 +23,7 @@ from frame_parser.planes import PlaneSet, extract_planes
 from frame_parser.segmentation import Segmentation, segment
 from frame_parser.walls import WallSet, find_walls
 
-STAGES = ("segmentation", "planes", "manhattan", "walls", "intervals", "layout", "render")
+STAGES = ("segmentation", "planes", "manhattan", "walls", "far_floor", "intervals", "layout", "render")
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,8 @@ class FrameParse:
         Its depth, 0 where none.
     timings_ms : dict
         Milliseconds per stage, and ``total``.
+    far_floor : FarFloor or None
+        The floor seen in colour beyond the sensor's range and the far walls (ours; None without a floor).
     """
 
     frame: RGBDFrame
@@ -52,6 +55,7 @@ class FrameParse:
     layout_labels: np.ndarray
     layout_depth_m: np.ndarray
     timings_ms: dict = field(default_factory=dict)
+    far_floor: FarFloor | None = None
 
     @property
     def ok(self) -> bool:
@@ -101,20 +105,24 @@ def parse_frame(frame: RGBDFrame, config: ParserConfig | None = None, sensor: Se
     # The Manhattan and wall stages back-project only the pixels they use (every 2nd; the walls' own).
     manhattan = find_manhattan_frame(frame.depth_m, frame.intrinsics, planes, config.manhattan)
     lap("manhattan")
-    walls = intervals = layout = None
+    walls = intervals = layout = far = None
     h, w = frame.depth_m.shape
     labels, depth = np.zeros((h, w), np.uint16), np.zeros((h, w), np.float32)
     if manhattan.found:
         walls = find_walls(frame.depth_m, frame.intrinsics, planes, manhattan, config.walls,
                            near_m=sensor.min_range_m, far_m=sensor.max_range_m - sensor.dropout_ramp_m)
         lap("walls")
+        far = find_far_floor(frame.rgb, frame.depth_m, frame.intrinsics, planes, manhattan, walls, config.far_floor,
+                             sensor.max_range_m)
+        walls = far.walls
+        lap("far_floor")
         if walls.observed:
             intervals = divide_field_of_view(frame.intrinsics, manhattan, walls, config.intervals)
             lap("intervals")
             layout = extract_layout(frame.depth_m, frame.intrinsics, planes, manhattan, walls, intervals,
-                                    config.layout, sensor)
+                                    config.layout, sensor, far.mask)
             lap("layout")
             labels, depth = render_layout(frame.intrinsics, manhattan, walls, intervals, layout)
             lap("render")
     timings["total"] = round((time.perf_counter() - started) * 1000.0, 2)
-    return FrameParse(frame, seg, planes, manhattan, walls, intervals, layout, labels, depth, timings)
+    return FrameParse(frame, seg, planes, manhattan, walls, intervals, layout, labels, depth, timings, far)

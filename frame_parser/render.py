@@ -66,7 +66,9 @@ def stages_sheet(parse, scale: float = 0.5) -> np.ndarray:
 
     Image, segmentation (region boundaries), planes, wall points (pixels of
     the accepted walls), rectilinear structure (floor and horizontal planes
-    blue, planes along Manhattan x red, along y green), final layout labels.
+    blue, planes along Manhattan x red, along y green; the floor seen in
+    colour beyond the sensor's range pale blue, its far end white), final
+    layout labels.
     """
     frame = parse.frame
     rgb = frame.rgb
@@ -87,6 +89,10 @@ def stages_sheet(parse, scale: float = 0.5) -> np.ndarray:
         rectilinear[axis_of_pixel == AXIS_Z] = (60, 90, 230)
         rectilinear[axis_of_pixel == AXIS_X] = (230, 60, 50)
         rectilinear[axis_of_pixel == AXIS_Y] = (60, 200, 70)
+    if parse.far_floor is not None and parse.far_floor.mask.any():  # the floor seen beyond the range: pale blue
+        rectilinear[parse.far_floor.mask] = (150, 170, 245)
+        columns, rows = parse.far_floor.boundary_px.T
+        rectilinear[rows.clip(0, rgb.shape[0] - 1), columns] = (255, 255, 255)
     final = colourize_labels(parse.layout_labels)
     blended = (0.55 * final + 0.45 * rgb).astype(np.uint8) if parse.ok else rgb // 4
     n_walls = len(parse.walls.observed) if parse.walls is not None else 0

@@ -65,6 +65,9 @@ class Wall:
         A hypothesis where the image's side has no reading at all, nearer than the sensor reads
         (``walls.blind_border_px``); ``segments_m`` is the band it would fill, and the layout may
         give it no other interval (ours).
+    far : bool
+        A hypothesis beyond the sensor's range where the floor, seen in colour, ends
+        (:mod:`frame_parser.far_floor`); ``segments_m`` is the stretch where it does (ours).
     """
 
     wall_id: int
@@ -77,6 +80,7 @@ class Wall:
     points: int
     low_segments_m: tuple[tuple[float, float], ...] = ()
     blind: bool = False
+    far: bool = False
 
     @property
     def normal_m(self) -> np.ndarray:

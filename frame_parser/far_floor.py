@@ -1,0 +1,209 @@
+"""The floor beyond the sensor's range, seen in colour, and the walls that end it (ours).
+
+Not in the paper: its fourth failure case is a wall beyond the depth
+sensor's range, where the frame holds no depth at all -- the far end of a
+corridor, a room seen through a doorway. The floor plane, though, is known,
+and the colour image shows the floor going on past the last reading up to
+where a wall stands on it. So:
+
+1. Every pixel's colour is scored for looking like the floor: a histogram
+   ratio (hue, saturation, value) of the floor plane's read pixels against
+   every other read pixel, smoothed over a small window.
+2. Each image column is followed up from its topmost floor reading through
+   pixels without depth that look like floor. Where that run ends on
+   something that does not look like floor -- and not on a reading, nor at
+   the horizon -- the ray there meets the floor at a *far-floor boundary
+   point*, beyond the sensor's range; the run's pixels are the *far floor*.
+3. The boundary points lie on the floor plane where the far walls stand;
+   runs of them on one Manhattan line become far walls (like the backdrop,
+   unobserved in depth: ``Wall.backdrop`` and ``Wall.far``), whose extent
+   along the line is their segment.
+
+The layout (Sec. II-F) then counts a far-floor pixel ``layout.far_floor_weight``
+against any wall that would stand in front of it, as it counts a reading
+seen through a wall; the far walls give the intervals their ends.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from frame_parser.config import FarFloorConfig
+from frame_parser.frame import CameraIntrinsics
+from frame_parser.manhattan import ManhattanFrame
+from frame_parser.planes import PlaneSet
+from frame_parser.walls import Wall, WallSet, coincides_with_observed
+
+
+@dataclass(frozen=True)
+class FarFloor:
+    """The floor seen in colour beyond the sensor's range, and the walls standing at its end.
+
+    Attributes
+    ----------
+    mask : (H, W) bool
+        Far-floor pixels: no depth, floor-coloured, above a column's topmost floor reading and
+        below its boundary point.
+    boundary_m : (N, 2) float64
+        The boundary points' x, y on the floor, Manhattan frame (camera above the origin), m.
+    boundary_px : (N, 2) int64
+        Their pixels, (column, row).
+    walls : WallSet
+        The input walls with the far walls appended (``far`` and ``backdrop`` set).
+    """
+
+    mask: np.ndarray
+    boundary_m: np.ndarray
+    boundary_px: np.ndarray
+    walls: WallSet
+
+
+def floor_likeness(rgb: np.ndarray, floor: np.ndarray, other: np.ndarray, bins: tuple[int, int, int],
+                   window_px: int) -> np.ndarray:
+    """(H, W) float32 in [0, 1]: how much a pixel's colour looks like the floor's.
+
+    The ratio h_floor / (h_floor + h_other + u) of the two colour histograms (each a
+    distribution, so equal priors) and a uniform one u (a colour neither has shown much of is no
+    evidence: a carpet beyond the range in a bin where a few shaded floor pixels fell), looked
+    up per pixel and averaged over ``window_px`` x ``window_px``.
+    ``floor`` and ``other`` are (H, W) bool masks of the pixels that build the two histograms.
+    """
+    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV_FULL)
+    shift = [8 - int(np.log2(b)) for b in bins]  # bins are powers of two: index = value >> shift
+    index = (((hsv[..., 0] >> shift[0]).astype(np.int32) * bins[1] + (hsv[..., 1] >> shift[1])) * bins[2]
+             + (hsv[..., 2] >> shift[2]))
+    size = bins[0] * bins[1] * bins[2]
+    h_floor = np.bincount(index[floor], minlength=size).astype(np.float64)
+    h_other = np.bincount(index[other], minlength=size).astype(np.float64)
+    h_floor /= max(h_floor.sum(), 1.0)
+    h_other /= max(h_other.sum(), 1.0)
+    ratio = (h_floor / (h_floor + h_other + 1.0 / size)).astype(np.float32)
+    return cv2.blur(ratio[index], (window_px, window_px))
+
+
+def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet,
+                   frame: ManhattanFrame, walls: WallSet, config: FarFloorConfig, far_m: float) -> FarFloor:
+    """The far floor, its boundary points and the far walls (see the module's text).
+
+    ``far_m``: the farthest depth the sensor reads at all, m; a boundary point must lie beyond
+    it by ``beyond_rel`` (what stands there has no reading: not furniture at the range's edge).
+    """
+    h, w = depth_m.shape
+    nothing = FarFloor(np.zeros((h, w), bool), np.zeros((0, 2)), np.zeros((0, 2), np.int64), walls)
+    if not config.enabled or not frame.found or frame.floor_plane < 0:
+        return nothing
+    floor = planes.labels == frame.floor_plane
+    read = depth_m > 0
+    # The top of the read floor: the farthest part, lit most like the floor beyond it.
+    floor_rows = np.where(floor.any(axis=1))[0]
+    if floor.sum() < config.min_floor_px or not (~read).any():
+        return nothing
+    other = read & ~floor
+    reference = floor & (depth_m > config.reference_depth_m)
+    if reference.sum() < config.min_floor_px:
+        reference = floor
+    likeness = floor_likeness(rgb, reference, other, config.bins, config.window_px)
+    looks_floor = likeness > config.likeness
+
+    # Per column: its topmost floor reading, then the run up from it of unread, floor-like pixels.
+    rows = np.arange(h)[:, None]
+    top = np.where(floor.any(axis=0), np.argmax(floor, axis=0), -1)  # (W,), -1: no floor in the column
+    # A reading on the floor plane (the sparse ones near the range's end) continues the run too.
+    rays_z = (((np.arange(h) - intrinsics.cy) / intrinsics.fy)[:, None] * frame.camera_from_manhattan[1, 2]
+              + ((np.arange(w) - intrinsics.cx) / intrinsics.fx)[None, :] * frame.camera_from_manhattan[0, 2]
+              + frame.camera_from_manhattan[2, 2])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        floor_depth = np.where(rays_z < -1e-6, frame.camera_height_m / -rays_z, np.inf)
+    on_floor = read & (np.abs(depth_m - floor_depth) < config.floor_band_rel * floor_depth)
+    free = on_floor | (~read & looks_floor)
+    if config.max_gap_px > 0:  # a dark plank or a grout line on the floor does not end it
+        kernel = np.ones((config.max_gap_px + 1, 1), np.uint8)
+        free = cv2.morphologyEx(free.astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool) | free
+    blocked = ~free & (rows < top[None, :])
+    # The lowest blocked row above the floor's top ends the run; the run is the rows between.
+    last_blocked = np.where(blocked.any(axis=0), h - 1 - np.argmax(blocked[::-1], axis=0), -1)
+    start = last_blocked + 1  # first row of the run (its top)
+    length = top - start
+    columns = np.flatnonzero((top > 0) & (last_blocked >= 0) & (length >= config.min_run_px))
+    if not len(columns):
+        return nothing
+    # The run must end on something unread that is not floor (a wall beyond the range), not on a
+    # reading, and the ``end_rows`` above its end must stay so.
+    stop_rows = last_blocked[columns]
+    above = np.clip(stop_rows[None, :] - np.arange(config.end_rows)[:, None], 0, h - 1)  # (end_rows, n)
+    ends = (~read[stop_rows, columns] & (free[above, columns[None, :]].mean(axis=0) <= config.end_floor_share)
+            & (read[above, columns[None, :]].mean(axis=0) <= config.end_floor_share))
+    columns, stop_rows = columns[ends], stop_rows[ends]
+    # The boundary point: where the run's top pixel's ray meets the floor, beyond the sensor's range.
+    x_n = (columns - intrinsics.cx) / intrinsics.fx
+    y_n = (stop_rows + 0.5 - intrinsics.cy) / intrinsics.fy
+    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=1) @ frame.camera_from_manhattan
+    down = rays_m[:, 2] < -1e-6
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(down, frame.camera_height_m / -rays_m[:, 2], np.inf)
+    keep = down & (t > far_m * (1.0 + config.beyond_rel)) & (t < config.max_depth_m)
+    columns, stop_rows, t, rays_m = columns[keep], stop_rows[keep], t[keep], rays_m[keep]
+    if len(columns) < config.min_columns:
+        return nothing
+    points_m = rays_m[:, :2] * t[:, None]
+    mask = np.zeros((h, w), bool)
+    for column, row in zip(columns, stop_rows):
+        mask[row + 1:top[column], column] = True
+    mask &= ~read
+    far = far_walls(points_m, walls, config)
+    top_height = frame.ceiling_height_m or frame.camera_height_m
+    added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0, far=True)
+             for k, (axis, position, segments) in enumerate(far)]
+    out_walls = WallSet(walls.walls + tuple(added), walls.labels) if added else walls
+    return FarFloor(mask, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls)
+
+
+def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig
+              ) -> list[tuple[int, float, tuple[tuple[float, float], ...]]]:
+    """Far walls from the boundary points: the Manhattan lines most of them lie on, greedily.
+
+    A point lies on the line x = c (or y = c) within ``line_tolerance_rel`` of its own x (or y),
+    never less than ``line_tolerance_m``: its error is along its ray, a few per cent of the range
+    per image row at the floor's far end, and the line's coordinate takes that share of it. A line needs
+    ``min_columns`` points, and is dropped when it is an observed wall. Its segments are its
+    points' extent along it, split at gaps wider than ``max_gap_rel`` of the distance.
+
+    Returns
+    -------
+    list of (axis, position_m, segments_m)
+    """
+    remaining = np.ones(len(points_m), bool)
+    tolerances = np.maximum(config.line_tolerance_rel * np.abs(points_m), config.line_tolerance_m)  # (N, 2)
+    out: list[tuple[int, float, tuple[tuple[float, float], ...]]] = []
+    observed = list(walls.walls)
+    while remaining.sum() >= config.min_columns:
+        best = None
+        for axis in (0, 1):
+            values, tolerance = points_m[:, axis], tolerances[:, axis]
+            # Each remaining point proposes its own line; its support is the points within tolerance of it.
+            near = np.abs(values[:, None] - values[None, :]) <= tolerance[None, :]
+            support = (near & remaining[:, None] & remaining[None, :]).sum(axis=0)
+            k = int(np.argmax(support))
+            if best is None or support[k] > best[0]:
+                best = (int(support[k]), axis, k)
+        count, axis, k = best
+        if count < config.min_columns:
+            break
+        inliers = remaining & (np.abs(points_m[:, axis] - points_m[k, axis]) <= tolerances[k, axis])
+        remaining &= ~inliers
+        position = float(np.median(points_m[inliers, axis]))
+        if abs(position) < 1e-3 or coincides_with_observed(axis, position, observed, config.observed_rel):
+            continue
+        along = np.sort(points_m[inliers, 1 - axis])
+        gap = config.max_gap_rel * abs(position)
+        breaks = np.flatnonzero(np.diff(along) > gap)
+        pieces = np.split(along, breaks + 1)
+        segments = tuple((float(p[0]), float(p[-1])) for p in pieces if len(p) >= config.min_columns // 2)
+        if not segments:
+            continue
+        out.append((axis, position, segments))
+        observed.append(Wall(-1, axis, position, segments, True, (), (0.0, 0.0), 0))
+    return out

@@ -47,6 +47,9 @@ class FarFloor:
     mask : (H, W) bool
         Far-floor pixels: no depth, floor-coloured, above a column's topmost floor reading and
         below its boundary point.
+    face : (H, W) bool
+        The ``end_rows`` unread, not floor-like pixels above each boundary point: what ends the
+        floor there, seen not to be floor.
     boundary_m : (N, 2) float64
         The boundary points' x, y on the floor, Manhattan frame (camera above the origin), m.
     boundary_px : (N, 2) int64
@@ -56,6 +59,7 @@ class FarFloor:
     """
 
     mask: np.ndarray
+    face: np.ndarray
     boundary_m: np.ndarray
     boundary_px: np.ndarray
     walls: WallSet
@@ -92,7 +96,7 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     it by ``beyond_rel`` (what stands there has no reading: not furniture at the range's edge).
     """
     h, w = depth_m.shape
-    nothing = FarFloor(np.zeros((h, w), bool), np.zeros((0, 2)), np.zeros((0, 2), np.int64), walls)
+    nothing = FarFloor(np.zeros((h, w), bool), np.zeros((h, w), bool), np.zeros((0, 2)), np.zeros((0, 2), np.int64), walls)
     if not config.enabled or not frame.found or frame.floor_plane < 0:
         return nothing
     floor = planes.labels == frame.floor_plane
@@ -153,12 +157,16 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     for column, row in zip(columns, stop_rows):
         mask[row + 1:top[column], column] = True
     mask &= ~read
+    face = np.zeros((h, w), bool)
+    face_rows = np.clip(stop_rows[None, :] - np.arange(config.end_rows)[:, None], 0, h - 1)
+    face[face_rows, np.broadcast_to(columns, face_rows.shape)] = True
+    face &= ~read
     far = far_walls(points_m, walls, config)
     top_height = frame.ceiling_height_m or frame.camera_height_m
     added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0, far=True)
              for k, (axis, position, segments) in enumerate(far)]
     out_walls = WallSet(walls.walls + tuple(added), walls.labels) if added else walls
-    return FarFloor(mask, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls)
+    return FarFloor(mask, face, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls)
 
 
 def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig

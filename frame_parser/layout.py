@@ -343,15 +343,18 @@ def solve_chain(costs: np.ndarray, transitions: np.ndarray) -> tuple[np.ndarray,
 
 def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet, frame: ManhattanFrame,
                    walls: WallSet, intervals: Intervals, config: LayoutConfig,
-                   sensor: SensorConfig | None = None, far_floor: np.ndarray | None = None) -> Layout:
+                   sensor: SensorConfig | None = None, far_floor=None) -> Layout:
     """Per-pixel best walls, interval costs and the optimal labelling (Sec. II-F).
 
     The sensor's disparity noise (``depth_noise_coeff_per_m``, 1/m) sets the
     band within which a pixel agrees with a wall (``pixel_band_sigmas`` of it,
     never tighter than the plane fitting's own band); its range and grazing
-    angle say where a missing reading speaks against a wall. ``far_floor`` (H, W) bool: pixels
-    without depth seen in colour to be floor beyond the sensor's range
-    (:mod:`frame_parser.far_floor`); each counts ``far_floor_weight`` against a wall in front of it.
+    angle say where a missing reading speaks against a wall. ``far_floor``
+    (:class:`frame_parser.far_floor.FarFloor`, optional): pixels without depth seen in colour to
+    be floor beyond the sensor's range, each counting ``far_floor_weight`` against a wall in
+    front of it, and the pixels that end that floor, seen not to be floor, each counting as much
+    against a wall that would leave it floor (ours: the paper's cost looks inside a wall's
+    quadrilateral only).
     """
     sensor = sensor or SensorConfig()
     rotation = frame.camera_from_manhattan
@@ -383,8 +386,16 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
             measurable[:, in_band] |= seeing[:, None] & (t[:, in_band] >= sensor.min_range_m)
     penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config, measurable)
     if far_floor is not None and config.cost == "occlusion":
-        beyond = np.flatnonzero(far_floor[::stride, ::stride].ravel())
+        beyond = np.flatnonzero(far_floor.mask[::stride, ::stride].ravel())
         penalty[:, beyond] = config.far_floor_weight  # a wall in front of the floor seen beyond it: seen through
+        face = np.flatnonzero(far_floor.face[::stride, ::stride].ravel())
+        if len(face):
+            down = sampled_rays[face, 2] < 0
+            with np.errstate(divide="ignore"):
+                to_floor = np.where(down, frame.camera_height_m / -np.where(down, sampled_rays[face, 2], -1.0), np.inf)
+            floor_first = to_floor[None, :] < t[:, face]  # wall j would show this pixel as floor
+            inside[:, face] |= floor_first
+            penalty[:, face] = np.where(floor_first, config.far_floor_weight, penalty[:, face])
     # A wall is a legal label on an interval only if it is in front of the camera at both end points.
     ends = intervals.direction(intervals.edges_rad)  # (n_i + 1, 2)
     in_front = np.stack([wall.position_m / np.where(np.abs(ends[:, wall.axis]) > 1e-12, ends[:, wall.axis], 1e-12) > 0

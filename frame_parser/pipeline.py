@@ -120,7 +120,7 @@ def parse_frame(frame: RGBDFrame, config: ParserConfig | None = None, sensor: Se
             intervals = divide_field_of_view(frame.intrinsics, manhattan, walls, config.intervals)
             lap("intervals")
             layout = extract_layout(frame.depth_m, frame.intrinsics, planes, manhattan, walls, intervals,
-                                    config.layout, sensor, far.mask)
+                                    config.layout, sensor, far)
             lap("layout")
             labels, depth = render_layout(frame.intrinsics, manhattan, walls, intervals, layout)
             lap("render")

@@ -176,6 +176,12 @@ class WallsConfig:
     counts tall cabinets and partitions as walls; 1 disables)."""
     free_top_margin_m: float = 0.15
     """How far behind the plane a pixel above it must lie to count as seen over it, m."""
+    free_top_of_read: bool = True
+    """A column is seen over when most of the band's readings above the plane lie behind it (a
+    quarter of the band read at least), not most of its pixels: a wall behind, in the sensor's
+    dropout ramp, reads in patches; and only columns where the plane's upper edge runs flatter
+    than 45 degrees count (a steeper one is its side, seen past) (ours; false = most of the pixels,
+    every column)."""
     protrusion_width_m: tuple[float, float] = (0.3, 1.0)
     """A plane this wide (a cabinet, a person; narrower is a wall's end at a doorway) standing in
     front of a parallel wall that shows beyond both of its ends is furniture, not a wall, m (not in

@@ -434,6 +434,10 @@ def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_at: Callable
     top = np.argmax(mask[:, columns], axis=0)
     near, far = band_px
     examined = top >= far
+    if config.free_top_of_read and len(columns) > 1:
+        # Over its top, not past its side: where the plane's upper edge climbs steeper than 45 degrees it
+        # is a vertical edge seen at a slant (a wall's end beside a doorway), and above it lies what is beyond.
+        examined &= np.abs(np.gradient(top.astype(np.float64), columns)) <= 1.0
     if not examined.any():
         return 0.0
     cols = columns[examined]
@@ -445,7 +449,13 @@ def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_at: Callable
     with np.errstate(divide="ignore", invalid="ignore"):
         plane_depth = position / along
     behind = (depth > 0) & (depth > plane_depth + config.free_top_margin_m) & (plane_depth > 0)
-    free = behind.mean(axis=0) > 0.5
+    if config.free_top_of_read:
+        # Most of the band's readings lie behind, and a quarter of it at least is read: a wall behind
+        # in the sensor's dropout ramp leaves gaps that are no evidence either way.
+        read = (depth > 0).sum(axis=0)
+        free = (behind.sum(axis=0) > 0.5 * read) & (read >= 0.25 * len(rows))
+    else:
+        free = behind.mean(axis=0) > 0.5
     return float(free.sum() / len(columns))
 
 

@@ -351,7 +351,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
             left = any(q0 < n0 - gap and q1 >= n0 - reach0 for q0, q1 in projected)
             right = any(q1 > n1 + gap and q0 <= n1 + reach1 for q0, q1 in projected)
             if stands_on_floor:
-                left, right = left or (right and cut0), right or (left and cut1)
+                side0, side1 = _side_cut(near, back, walls, at_border, gap) if config.protrusion_side_border else (False, False)
+                left, right = left or (right and (cut0 or side0)), right or (left and (cut1 or side1))
             if not (left and right):
                 continue
             found.add(near.wall_id)
@@ -366,6 +367,25 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
                     found.add(side.wall_id)
             break
     return found
+
+
+def _side_cut(near: Wall, back: Wall, walls: list[Wall], at_border: dict[int, tuple[bool, bool]] | None,
+              gap: float) -> tuple[bool, bool]:
+    """(first, last): a side face of ``near`` at that end -- perpendicular, running from it back to
+    the wall ``back`` behind, and no farther -- is cut by the image's side border: it hides what
+    lies beyond that end as the border would (a cabinet at the edge of the view, seen at a slant)."""
+    first = last = False
+    lo, hi = sorted((abs(near.position_m) - gap, abs(back.position_m) + gap))
+    n0, n1 = near.segments_m[0][0], near.segments_m[-1][1]
+    for side in walls:
+        if side.axis == near.axis or not side.segments_m or not any((at_border or {}).get(side.wall_id, ())):
+            continue
+        s0, s1 = side.segments_m[0][0] * np.sign(near.position_m), side.segments_m[-1][1] * np.sign(near.position_m)
+        if not (lo <= min(s0, s1) and max(s0, s1) <= hi):
+            continue
+        first |= abs(side.position_m - n0) <= gap
+        last |= abs(side.position_m - n1) <= gap
+    return first, last
 
 
 def _without(walls: list[Wall], labels: np.ndarray, dropped: set[int]) -> tuple[list[Wall], np.ndarray]:

@@ -382,6 +382,25 @@ def test_tall_furniture_cut_by_the_image_border_needs_the_wall_behind_on_one_sid
     assert protrusions(nowhere, config, at_border={0: (True, True)}) == set()
 
 
+def test_tall_furniture_whose_side_face_the_image_border_cuts_is_furniture():
+    import dataclasses
+
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import Wall, protrusions
+
+    config = WallsConfig()
+    one_side = _cabinet_scene(0.6, back_segments=((-2.0, 0.1),))  # the wall behind shows left of it only
+    # Its side face (x = 0.8, from the face back to the wall behind) leaves the image: that end is hidden.
+    assert protrusions(one_side, config, at_border={2: (False, True)}) == {0, 2}
+    assert protrusions(one_side, dataclasses.replace(config, protrusion_side_border=False),
+                       at_border={2: (False, True)}) == set()
+    # A room wall at that end, running toward the camera from the face (a wall's jog), is no side face.
+    jog = one_side[:2] + [Wall(2, 0, 0.8, ((0.5, 2.5),), False, (), (0.0, 1.9), 3000)] + one_side[3:]
+    assert protrusions(jog, config, at_border={2: (False, True)}) == set()
+    # Nor does a side face help the end the wall behind shows beyond.
+    assert protrusions(_cabinet_scene(0.6, back_segments=((1.0, 2.5),)), config, at_border={2: (False, True)}) == set()
+
+
 def test_which_end_of_a_wall_the_image_border_cuts():
     from frame_parser.walls import ends_at_image_border
 

@@ -401,6 +401,48 @@ def test_tall_furniture_whose_side_face_the_image_border_cuts_is_furniture():
     assert protrusions(_cabinet_scene(0.6, back_segments=((1.0, 2.5),)), config, at_border={2: (False, True)}) == set()
 
 
+def _board_view(top_rows: np.ndarray, behind_m: float = 3.0, read_every: int = 2):
+    """A board y = 2 facing a level camera (Manhattan: x right, y forward, z up) over columns
+    100-199, its top at ``top_rows`` (per column), and the wall y = ``behind_m`` behind it read
+    in every ``read_every``-th row only (the sensor's dropout ramp)."""
+    k = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    level = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # camera_from_manhattan
+    depth = np.zeros((480, 640), np.float32)
+    depth[::read_every] = behind_m
+    mask = np.zeros((480, 640), bool)
+    for column, top in zip(range(100, 200), top_rows):
+        mask[top:400, column] = True
+    depth[mask] = 2.0
+    return k, level, depth, mask
+
+
+def test_a_board_is_seen_over_where_the_readings_above_it_lie_behind_however_sparse():
+    import dataclasses
+
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import free_top_fraction
+
+    config = WallsConfig()
+    k, level, depth, mask = _board_view(np.full(100, 150))
+
+    def points_at(pixels):
+        return k.backproject_pixels(depth, pixels)
+
+    assert free_top_fraction(mask, depth, points_at, level, 1, 2.0, config) == pytest.approx(1.0)
+    # Most of the band's pixels, not of its readings: half of them unread, so not seen over.
+    old = dataclasses.replace(config, free_top_of_read=False)
+    assert free_top_fraction(mask, depth, points_at, level, 1, 2.0, old) == 0.0
+    # Too few readings are no evidence; nor is a wall right behind (within the margin).
+    k, level, sparse, mask = _board_view(np.full(100, 150), read_every=8)  # 1 of the band's 8 rows
+    assert free_top_fraction(mask, sparse, lambda p: k.backproject_pixels(sparse, p), level, 1, 2.0, config) == 0.0
+    k, level, close, mask = _board_view(np.full(100, 150), behind_m=2.1)
+    assert free_top_fraction(mask, close, lambda p: k.backproject_pixels(close, p), level, 1, 2.0, config) == 0.0
+    # An upper edge steeper than 45 degrees is the board's side, seen past, not over.
+    k, level, steep, mask = _board_view(30 + 3 * np.arange(100))
+    assert free_top_fraction(mask, steep, lambda p: k.backproject_pixels(steep, p), level, 1, 2.0, config) == 0.0
+    assert free_top_fraction(mask, steep, lambda p: k.backproject_pixels(steep, p), level, 1, 2.0, old) == 0.0
+
+
 def test_which_end_of_a_wall_the_image_border_cuts():
     from frame_parser.walls import ends_at_image_border
 

@@ -96,16 +96,16 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     it by ``beyond_rel`` (what stands there has no reading: not furniture at the range's edge).
     """
     h, w = depth_m.shape
-    nothing = FarFloor(np.zeros((h, w), bool), np.zeros((h, w), bool), np.zeros((0, 2)), np.zeros((0, 2), np.int64), walls)
+    nothing = FarFloor(np.zeros((h, w), bool), np.zeros((h, w), bool), np.zeros((0, 2)), np.zeros((0, 2), np.int64),
+                       walls)
     if not config.enabled or not frame.found or frame.floor_plane < 0:
         return nothing
     floor = planes.labels == frame.floor_plane
     read = depth_m > 0
-    # The top of the read floor: the farthest part, lit most like the floor beyond it.
-    floor_rows = np.where(floor.any(axis=1))[0]
     if floor.sum() < config.min_floor_px or not (~read).any():
         return nothing
     other = read & ~floor
+    # The floor's colour from its farthest readings (lit most like the floor beyond), when enough.
     reference = floor & (depth_m > config.reference_depth_m)
     if reference.sum() < config.min_floor_px:
         reference = floor

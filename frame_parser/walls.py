@@ -351,7 +351,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
             left = any(q0 < n0 - gap and q1 >= n0 - reach0 for q0, q1 in projected)
             right = any(q1 > n1 + gap and q0 <= n1 + reach1 for q0, q1 in projected)
             if stands_on_floor:
-                side0, side1 = _side_cut(near, back, walls, at_border, gap) if config.protrusion_side_border else (False, False)
+                side0, side1 = (_side_cut(near, back, walls, at_border, gap) if config.protrusion_side_border
+                                else (False, False))
                 left, right = left or (right and (cut0 or side0)), right or (left and (cut1 or side1))
             if not (left and right):
                 continue

@@ -197,6 +197,9 @@ class WallsConfig:
     protrusion_side_border: bool = True
     """An end of the plane joined by its side face, which the image's side border cuts, counts as
     cut by the border (ours; false = the plane's own ends only)."""
+    protrusion_corner: bool = True
+    """... and so does an end beside which a room wall stands, reaching back to the wall behind, not
+    touching the end but near enough that the corner between is hidden (a cabinet in a corner; ours)."""
     bin_m: float = 0.05
     """Histogram bin along a wall for finding its segments, m."""
     min_bin_points: int = 4

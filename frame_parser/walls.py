@@ -353,6 +353,9 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
             if stands_on_floor:
                 side0, side1 = (_side_cut(near, back, walls, at_border, gap) if config.protrusion_side_border
                                 else (False, False))
+                if config.protrusion_corner:
+                    corner0, corner1 = _hidden_corner(near, back, walls, gap, reach0, reach1)
+                    side0, side1 = side0 or corner0, side1 or corner1
                 left, right = left or (right and (cut0 or side0)), right or (left and (cut1 or side1))
             if not (left and right):
                 continue
@@ -386,6 +389,27 @@ def _side_cut(near: Wall, back: Wall, walls: list[Wall], at_border: dict[int, tu
             continue
         first |= abs(side.position_m - n0) <= gap
         last |= abs(side.position_m - n1) <= gap
+    return first, last
+
+
+def _hidden_corner(near: Wall, back: Wall, walls: list[Wall], gap: float, reach0: float, reach1: float
+                   ) -> tuple[bool, bool]:
+    """(first, last): a room wall stands just beyond that end of ``near`` -- perpendicular, reaching
+    from ``near``'s depth back to the wall ``back`` behind, farther than ``gap`` from the end but
+    within what ``near`` hides of ``back`` there (``reach0`` / ``reach1``) -- so the stretch of
+    ``back`` beyond that end lies in a corner the camera cannot see into (a cabinet in a corner).
+    One touching the end (within ``gap``) is not: a wall's jog meets the wall beside it."""
+    first = last = False
+    n0, n1 = near.segments_m[0][0], near.segments_m[-1][1]
+    sign = np.sign(near.position_m)
+    for side in walls:
+        if side.axis == near.axis or not side.segments_m:
+            continue
+        s0, s1 = sorted((side.segments_m[0][0] * sign, side.segments_m[-1][1] * sign))
+        if s0 > abs(near.position_m) + gap or s1 < abs(back.position_m) - gap:
+            continue  # does not run from the face's depth back to the wall behind
+        first |= gap < n0 - side.position_m <= reach0
+        last |= gap < side.position_m - n1 <= reach1
     return first, last
 
 

@@ -443,6 +443,30 @@ def test_a_board_is_seen_over_where_the_readings_above_it_lie_behind_however_spa
     assert free_top_fraction(mask, steep, lambda p: k.backproject_pixels(steep, p), level, 1, 2.0, old) == 0.0
 
 
+def test_tall_furniture_in_a_corner_it_does_not_touch_is_furniture():
+    import dataclasses
+
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import Wall, protrusions
+
+    config = WallsConfig()
+    # The cabinet face y = 2.5 from x = 0.2 to 0.8; the wall behind (y = 3) shows left of it only;
+    # a room wall x = 1.0 runs back to it, 0.2 m beyond the cabinet's end: the corner is hidden.
+    corner = _cabinet_scene(0.6, back_segments=((-2.0, 0.1),))
+    room_wall = Wall(4, 0, 1.0, ((1.0, 3.0),), False, (), (0.0, 2.4), 3000)
+    assert protrusions(corner + [room_wall], config) == {0, 2}
+    assert protrusions(corner + [room_wall], dataclasses.replace(config, protrusion_corner=False)) == set()
+    # A wall's jog: its face meets the room wall (within protrusion_gap_m) -- a wall.
+    touching = dataclasses.replace(room_wall, position_m=0.85)
+    assert protrusions(corner + [touching], config) == set()
+    # A room wall so far beyond the end that the wall behind would show between: no evidence.
+    far_off = dataclasses.replace(room_wall, position_m=2.0)
+    assert protrusions(corner + [far_off], config) == set()
+    # One that stops short of the wall behind is no room wall reaching back to it.
+    short = dataclasses.replace(room_wall, segments_m=((1.0, 2.0),))
+    assert protrusions(corner + [short], config) == set()
+
+
 def test_which_end_of_a_wall_the_image_border_cuts():
     from frame_parser.walls import ends_at_image_border
 

@@ -360,17 +360,23 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
             if not (left and right):
                 continue
             found.add(near.wall_id)
-            lo, hi = sorted((abs(near.position_m) - gap, abs(back.position_m) + gap))
             for side in walls:  # its side faces: perpendicular, at one of its ends, between it and the wall behind
-                if side.axis == near.axis or not side.segments_m:
-                    continue
-                if min(abs(side.position_m - n0), abs(side.position_m - n1)) > gap:
-                    continue
-                s0, s1 = side.segments_m[0][0] * np.sign(near.position_m), side.segments_m[-1][1] * np.sign(near.position_m)
-                if lo <= min(s0, s1) and max(s0, s1) <= hi:
+                if (_between(side, near, back, gap)
+                        and min(abs(side.position_m - n0), abs(side.position_m - n1)) <= gap):
                     found.add(side.wall_id)
             break
     return found
+
+
+def _between(side: Wall, near: Wall, back: Wall, gap: float) -> bool:
+    """``side`` is perpendicular to ``near`` and its seen stretch runs between ``near`` and the
+    parallel wall ``back`` behind it, no farther (within ``gap``): a side face of ``near``'s."""
+    if side.axis == near.axis or not side.segments_m:
+        return False
+    lo, hi = sorted((abs(near.position_m) - gap, abs(back.position_m) + gap))
+    sign = np.sign(near.position_m)
+    s0, s1 = side.segments_m[0][0] * sign, side.segments_m[-1][1] * sign
+    return lo <= min(s0, s1) and max(s0, s1) <= hi
 
 
 def _side_cut(near: Wall, back: Wall, walls: list[Wall], at_border: dict[int, tuple[bool, bool]] | None,
@@ -379,13 +385,9 @@ def _side_cut(near: Wall, back: Wall, walls: list[Wall], at_border: dict[int, tu
     the wall ``back`` behind, and no farther -- is cut by the image's side border: it hides what
     lies beyond that end as the border would (a cabinet at the edge of the view, seen at a slant)."""
     first = last = False
-    lo, hi = sorted((abs(near.position_m) - gap, abs(back.position_m) + gap))
     n0, n1 = near.segments_m[0][0], near.segments_m[-1][1]
     for side in walls:
-        if side.axis == near.axis or not side.segments_m or not any((at_border or {}).get(side.wall_id, ())):
-            continue
-        s0, s1 = side.segments_m[0][0] * np.sign(near.position_m), side.segments_m[-1][1] * np.sign(near.position_m)
-        if not (lo <= min(s0, s1) and max(s0, s1) <= hi):
+        if not any((at_border or {}).get(side.wall_id, ())) or not _between(side, near, back, gap):
             continue
         first |= abs(side.position_m - n0) <= gap
         last |= abs(side.position_m - n1) <= gap

@@ -194,6 +194,9 @@ class WallsConfig:
     """... where the image's side border cuts such a plane, the wall behind need not show beyond
     that end if the plane is seen down to this height above the floor (tall furniture at the edge
     of the view), m (ours; negative = the wall behind must show at both ends)."""
+    protrusion_bottom_cut: bool = True
+    """... or if the image's bottom border cuts it (seen down as far as the view goes: a tall
+    cabinet beside the camera; ours; false = the height alone)."""
     protrusion_side_border: bool = True
     """An end of the plane joined by its side face, which the image's side border cuts, counts as
     cut by the border (ours; false = the plane's own ends only)."""

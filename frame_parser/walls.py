@@ -163,6 +163,7 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
 
     walls = []
     at_border: dict[int, tuple[bool, bool]] = {}  # wall index -> its (first, last) end is cut by the image's side
+    at_bottom: set[int] = set()  # wall indices the image's bottom border cuts
     for group in groups:
         axis = group[0][0]
         coords = np.concatenate([p[4] for p in group])
@@ -195,11 +196,13 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         labels[mask] = index
         if config.protrusion_edge_floor_m >= 0:
             at_border[index] = ends_at_image_border(mask, segments, axis, position, rotation)
+            if mask[-3:].any():
+                at_bottom.add(index)
         walls.append(Wall(index, axis, position, segments, False, tuple(sorted(p[2] for p in group)),
                           (float(z0), float(z1)), int(sum(len(p[3]) for p in group)),
                           wall_segments(run[low], config, weight=step)))
     if config.protrusion_width_m[1] > 0:
-        furniture = protrusions(walls, config, frame.ceiling_height_m, at_border)
+        furniture = protrusions(walls, config, frame.ceiling_height_m, at_border, at_bottom)
         if furniture:
             walls, labels = _without(walls, labels, furniture)
     x0, x1, y0, y1 = frame.backdrop_m
@@ -299,7 +302,7 @@ def ends_at_image_border(mask: np.ndarray, segments: tuple[tuple[float, float], 
 
 
 def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float | None = None,
-                at_border: dict[int, tuple[bool, bool]] | None = None) -> set[int]:
+                at_border: dict[int, tuple[bool, bool]] | None = None, at_bottom: set[int] = frozenset()) -> set[int]:
     """Walls that are furniture standing in front of a wall seen on both sides of it (ours).
 
     A narrow plane (its observed extent within ``protrusion_width_m``)
@@ -311,8 +314,10 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
     can hide, plus ``protrusion_gap_m``). At an end the image's side border cuts
     (``at_border``: wall index -> (first end, last end)), the wall behind need
     not show, when the plane is seen down to ``protrusion_edge_floor_m`` above
-    the floor: tall furniture at the edge of the view stands on the floor,
-    while a wall close by shows a band of itself and a soffit hangs from above.
+    the floor or the image's bottom border cuts it too (``at_bottom``, with
+    ``protrusion_bottom_cut``): tall furniture at the edge of the view stands
+    on the floor, while a wall close by shows a band of itself and a soffit
+    hangs from above.
     The wall behind must show beyond one end at least. The perpendicular walls that join
     its ends to the wall behind -- its side faces -- go with it. A plane that
     reaches the seen ceiling is kept (a chimney breast, a column). Paper
@@ -337,7 +342,9 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
         if ceiling_height_m is not None and near.z_range_m[1] > ceiling_height_m - 2 * config.free_top_margin_m:
             continue
         cut0, cut1 = (at_border or {}).get(near.wall_id, (False, False))
-        stands_on_floor = 0 <= config.protrusion_edge_floor_m and near.z_range_m[0] <= config.protrusion_edge_floor_m
+        stands_on_floor = 0 <= config.protrusion_edge_floor_m and (
+            near.z_range_m[0] <= config.protrusion_edge_floor_m
+            or (config.protrusion_bottom_cut and near.wall_id in at_bottom))
         for back in walls:
             if back.axis != near.axis or np.sign(back.position_m) != np.sign(near.position_m):
                 continue

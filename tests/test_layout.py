@@ -377,6 +377,11 @@ def test_tall_furniture_cut_by_the_image_border_needs_the_wall_behind_on_one_sid
     assert protrusions(one_side, config, at_border={0: (True, False)}) == set()  # the wrong end is cut
     hanging = [dataclasses.replace(one_side[0], z_range_m=(0.7, 1.9))] + one_side[1:]  # a band, not on the floor
     assert protrusions(hanging, config, at_border={0: (False, True)}) == set()
+    # ... unless the image's bottom cuts it too: seen down as far as the view goes (a cabinet beside the camera).
+    assert protrusions(hanging, config, at_border={0: (False, True)}, at_bottom={0}) == {0, 2}
+    assert protrusions(hanging, dataclasses.replace(config, protrusion_bottom_cut=False),
+                       at_border={0: (False, True)}, at_bottom={0}) == set()
+    assert protrusions(hanging, config, at_border={0: (False, False)}, at_bottom={0}) == set()  # no side cut
     assert protrusions(one_side, WallsConfig(protrusion_edge_floor_m=-1.0), at_border={0: (False, True)}) == set()
     nowhere = _cabinet_scene(0.6, back_segments=((-2.0, -1.0),))  # the wall behind shows at neither end
     assert protrusions(nowhere, config, at_border={0: (True, True)}) == set()

@@ -239,6 +239,10 @@ class FarFloorConfig:
 
     enabled: bool = True
     """False: no far floor and no far walls (the paper)."""
+    unread_walls: bool = True
+    """Where the floor's readings end within the sensor's reliable range on rows without depth
+    that do not look like floor, a wall the sensor missed (met at a grazing angle) stands: far
+    walls from those points too (ours; false = beyond the range only)."""
     bins: tuple[int, int, int] = (16, 8, 8)
     """Colour histogram bins over hue, saturation, value (powers of two)."""
     window_px: int = 5

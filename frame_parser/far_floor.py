@@ -19,6 +19,12 @@ where a wall stands on it. So:
    unobserved in depth: ``Wall.backdrop`` and ``Wall.far``), whose extent
    along the line is their segment.
 
+4. Where a column's floor readings end *within* the sensor's reliable range
+   on unread rows that do not look like floor (``unread_walls``), a wall
+   stands there that the sensor missed -- met at a grazing angle, past the
+   incidence it returns at -- and those boundary points make far walls too
+   (with the ones beyond the range: such a wall often runs on past it).
+
 The layout (Sec. II-F) then counts a far-floor pixel ``layout.far_floor_weight``
 against any wall that would stand in front of it, as it counts a reading
 seen through a wall; the far walls give the intervals their ends.
@@ -26,7 +32,7 @@ seen through a wall; the far walls give the intervals their ends.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -56,6 +62,9 @@ class FarFloor:
         Their pixels, (column, row).
     walls : WallSet
         The input walls with the far walls appended (``far`` and ``backdrop`` set).
+    unread : (N,) bool
+        Boundary points within the sensor's reliable range: where the floor's readings end on an
+        unread wall (``config.unread_walls``); their walls are far walls too.
     """
 
     mask: np.ndarray
@@ -63,6 +72,7 @@ class FarFloor:
     boundary_m: np.ndarray
     boundary_px: np.ndarray
     walls: WallSet
+    unread: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
 
 
 def floor_likeness(rgb: np.ndarray, floor: np.ndarray, other: np.ndarray, bins: tuple[int, int, int],
@@ -89,11 +99,15 @@ def floor_likeness(rgb: np.ndarray, floor: np.ndarray, other: np.ndarray, bins: 
 
 
 def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet,
-                   frame: ManhattanFrame, walls: WallSet, config: FarFloorConfig, far_m: float) -> FarFloor:
+                   frame: ManhattanFrame, walls: WallSet, config: FarFloorConfig, far_m: float,
+                   reliable_m: tuple[float, float] | None = None) -> FarFloor:
     """The far floor, its boundary points and the far walls (see the module's text).
 
     ``far_m``: the farthest depth the sensor reads at all, m; a boundary point must lie beyond
     it by ``beyond_rel`` (what stands there has no reading: not furniture at the range's edge).
+    ``reliable_m``: (nearest, farthest) depth the sensor reads reliably, m; with
+    ``config.unread_walls``, the floor's readings ending within it on unread rows that do not
+    look like floor mark an *unread wall* there (one the sensor missed: met at a grazing angle).
     """
     h, w = depth_m.shape
     nothing = FarFloor(np.zeros((h, w), bool), np.zeros((h, w), bool), np.zeros((0, 2)), np.zeros((0, 2), np.int64),
@@ -131,7 +145,7 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     last_blocked = np.where(blocked.any(axis=0), h - 1 - np.argmax(blocked[::-1], axis=0), -1)
     start = last_blocked + 1  # first row of the run (its top)
     length = top - start
-    columns = np.flatnonzero((top > 0) & (last_blocked >= 0) & (length >= config.min_run_px))
+    columns = np.flatnonzero((top > 0) & (last_blocked >= 0) & ((length >= config.min_run_px) | config.unread_walls))
     if not len(columns):
         return nothing
     # The run must end on something unread that is not floor (a wall beyond the range), not on a
@@ -140,7 +154,7 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     above = np.clip(stop_rows[None, :] - np.arange(config.end_rows)[:, None], 0, h - 1)  # (end_rows, n)
     ends = (~read[stop_rows, columns] & (free[above, columns[None, :]].mean(axis=0) <= config.end_floor_share)
             & (read[above, columns[None, :]].mean(axis=0) <= config.end_floor_share))
-    columns, stop_rows = columns[ends], stop_rows[ends]
+    columns, stop_rows, length = columns[ends], stop_rows[ends], length[columns[ends]]
     # The boundary point: where the run's top pixel's ray meets the floor, beyond the sensor's range.
     x_n = (columns - intrinsics.cx) / intrinsics.fx
     y_n = (stop_rows + 0.5 - intrinsics.cy) / intrinsics.fy
@@ -148,25 +162,29 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     down = rays_m[:, 2] < -1e-6
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(down, frame.camera_height_m / -rays_m[:, 2], np.inf)
-    keep = down & (t > far_m * (1.0 + config.beyond_rel)) & (t < config.max_depth_m)
-    columns, stop_rows, t, rays_m = columns[keep], stop_rows[keep], t[keep], rays_m[keep]
-    if len(columns) < config.min_columns:
+    beyond = down & (t > far_m * (1.0 + config.beyond_rel)) & (t < config.max_depth_m) & (length >= config.min_run_px)
+    unread = np.zeros_like(beyond)
+    if config.unread_walls and reliable_m is not None:
+        unread = down & (t >= reliable_m[0]) & (t <= reliable_m[1])
+    keep = beyond | unread
+    columns, stop_rows, t, rays_m, beyond = columns[keep], stop_rows[keep], t[keep], rays_m[keep], beyond[keep]
+    if beyond.sum() < config.min_columns and (~beyond).sum() < config.min_columns:
         return nothing
     points_m = rays_m[:, :2] * t[:, None]
     mask = np.zeros((h, w), bool)
-    for column, row in zip(columns, stop_rows):
+    for column, row in zip(columns[beyond], stop_rows[beyond]):
         mask[row + 1:top[column], column] = True
     mask &= ~read
     face = np.zeros((h, w), bool)
     face_rows = np.clip(stop_rows[None, :] - np.arange(config.end_rows)[:, None], 0, h - 1)
     face[face_rows, np.broadcast_to(columns, face_rows.shape)] = True
     face &= ~read
-    far = far_walls(points_m, walls, config)
+    far = far_walls(points_m, walls, config)  # a wall unread in range often goes on beyond it
     top_height = frame.ceiling_height_m or frame.camera_height_m
     added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0, far=True)
              for k, (axis, position, segments) in enumerate(far)]
     out_walls = WallSet(walls.walls + tuple(added), walls.labels) if added else walls
-    return FarFloor(mask, face, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls)
+    return FarFloor(mask, face, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls, ~beyond)
 
 
 def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig
@@ -177,7 +195,7 @@ def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig
     never less than ``line_tolerance_m``: its error is along its ray, a few per cent of the range
     per image row at the floor's far end, and the line's coordinate takes that share of it. A line needs
     ``min_columns`` points, and is dropped when it is an observed wall. Its segments are its
-    points' extent along it, split at gaps wider than ``max_gap_rel`` of the distance.
+    points' extent along it, split at gaps wider than ``max_gap_rel`` of the points' distance.
 
     Returns
     -------
@@ -206,7 +224,7 @@ def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig
         if abs(position) < 1e-3 or coincides_with_observed(axis, position, observed, config.observed_rel):
             continue
         along = np.sort(points_m[inliers, 1 - axis])
-        gap = config.max_gap_rel * abs(position)
+        gap = config.max_gap_rel * np.hypot(position, along[:-1])  # of each point's distance
         breaks = np.flatnonzero(np.diff(along) > gap)
         pieces = np.split(along, breaks + 1)
         segments = tuple((float(p[0]), float(p[-1])) for p in pieces if len(p) >= config.min_columns // 2)

@@ -66,7 +66,8 @@ class Wall:
         (``walls.blind_border_px``); ``segments_m`` is the band it would fill, and the layout may
         give it no other interval (ours).
     far : bool
-        A hypothesis beyond the sensor's range where the floor, seen in colour, ends
+        A hypothesis where the floor ends on pixels without depth: beyond the sensor's range,
+        where the floor seen in colour ends, or within it, on a wall the sensor missed
         (:mod:`frame_parser.far_floor`); ``segments_m`` is the stretch where it does (ours).
     """
 

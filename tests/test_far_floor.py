@@ -14,28 +14,41 @@ SIDES_M = (-1.0, 1.2)
 HEIGHT_M = 1.4
 
 
-def _corridor(floor_rgb=(150, 95, 50), wall_rgb=(150, 150, 160), seed=0):
-    """A camera 1.4 m above the floor of a corridor (walls x = -1 and x = 1.2, end wall y = 8),
-    pitched down 12 deg, facing the end; depth only within 4.5 m (Manhattan frame x right, y
-    forward, z up). Returns the frame, its true depth and the true label per pixel (1 floor,
-    10 + k: side walls 0, 1; end wall 2)."""
+def _rays():
+    """The camera of :func:`_corridor`: its intrinsics and (H, W, 3) pixel rays, Manhattan frame."""
     k = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
     t = np.radians(12.0)
     camera_from_manhattan = np.array([[1.0, 0.0, 0.0], [0.0, -np.sin(t), np.cos(t)],
                                       [0.0, -np.cos(t), -np.sin(t)]]).T
     x_n, y_n = k.normalized_grid()
-    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], -1) @ camera_from_manhattan
+    return k, np.stack([x_n, y_n, np.ones_like(x_n)], -1) @ camera_from_manhattan
+
+
+def _corridor(floor_rgb=(150, 95, 50), wall_rgb=(150, 150, 160), seed=0, doorway_m=None, sides_m=SIDES_M):
+    """A camera 1.4 m above the floor of a corridor (walls x = -1 and x = 1.2, end wall y = 8),
+    pitched down 12 deg, facing the end; depth only within 4.5 m (Manhattan frame x right, y
+    forward, z up). ``sides_m``: the side walls' x instead. ``doorway_m`` (y0, y1): an opening in the right wall there, a room's wall
+    x = 2.4 seen through it. Returns the frame, its true depth and the true label per pixel (1
+    floor, 10 + k: side walls 0, 1; end wall 2; the room's wall 4)."""
+    k, rays_m = _rays()
     with np.errstate(divide="ignore", invalid="ignore"):
-        hits = [np.where(rays_m[..., 0] < 0, SIDES_M[0] / rays_m[..., 0], np.inf),
-                np.where(rays_m[..., 0] > 0, SIDES_M[1] / rays_m[..., 0], np.inf),
+        hits = [np.where(rays_m[..., 0] < 0, sides_m[0] / rays_m[..., 0], np.inf),
+                np.where(rays_m[..., 0] > 0, sides_m[1] / rays_m[..., 0], np.inf),
                 np.where(rays_m[..., 1] > 0, END_WALL_M / rays_m[..., 1], np.inf),
-                np.where(rays_m[..., 2] < 0, HEIGHT_M / -rays_m[..., 2], np.inf)]
+                np.where(rays_m[..., 2] < 0, HEIGHT_M / -rays_m[..., 2], np.inf),
+                np.full(rays_m.shape[:2], np.inf)]
+    if doorway_m is not None:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            through = (hits[1] * rays_m[..., 1] > doorway_m[0]) & (hits[1] * rays_m[..., 1] < doorway_m[1])
+            through &= hits[1] * rays_m[..., 2] > -HEIGHT_M
+            hits[4] = np.where(through, 2.4 / rays_m[..., 0], np.inf)
+            hits[1] = np.where(through, np.inf, hits[1])
     hits = np.stack(hits)
     which = np.argmin(hits, axis=0)
     depth = np.min(hits, axis=0)
     truth = np.where(which == 3, 1, 10 + which)
     rng = np.random.default_rng(seed)
-    colours = np.array([wall_rgb, wall_rgb, (110, 125, 150), floor_rgb], float)
+    colours = np.array([wall_rgb, wall_rgb, (110, 125, 150), floor_rgb, wall_rgb], float)
     rgb = colours[which] * (0.85 + 0.15 * rng.random(which.shape))[..., None]
     read = np.where(depth <= 4.5, depth, 0.0).astype(np.float32)
     frame = RGBDFrame(np.clip(rgb, 0, 255).astype(np.uint8), read, k)
@@ -78,3 +91,30 @@ def test_a_run_ending_on_a_reading_is_not_a_far_floor_boundary():
     blocked[beyond] = 4.0  # as if a read object filled the end of the corridor
     parse = parse_frame(dataclasses.replace(frame, depth_m=blocked), ParserConfig(), SensorConfig())
     assert not any(w.far for w in parse.walls.walls)
+
+
+def test_a_wall_the_sensor_missed_in_range_is_found_where_the_floor_readings_end():
+    """A side wall beside the camera that reads nothing (met at a grazing angle, or too dark to
+    return): the floor's readings end on it, within the sensor's range."""
+    sides_m = (-1.0, 0.35)
+    frame, depth, truth = _corridor(doorway_m=(3.4, 4.2), sides_m=sides_m)  # through it, a wall at x = 2.4
+    _, rays_m = _rays()
+    grazing = np.abs(rays_m[..., 0]) / np.linalg.norm(rays_m, axis=-1) < np.cos(np.radians(78.0))
+    right = truth == 11
+    missed = np.where(right, 0.0, frame.depth_m).astype(np.float32)
+    frame = dataclasses.replace(frame, depth_m=missed)
+    parse = parse_frame(frame, ParserConfig(), SensorConfig())
+    side = [w for w in parse.walls.walls if w.far and w.axis == 0]
+    assert len(side) == 1 and side[0].backdrop  # unobserved: the mapper skips it
+    assert side[0].position_m == pytest.approx(sides_m[1], abs=0.05)
+    assert parse.far_floor.unread.sum() >= 12
+    # Its segment runs along the unread stretch in range (from the image's bottom, y = 1.9 m, on).
+    y_in_range = (depth * rays_m[..., 1])[right & grazing & (depth < 4.0)]
+    first = side[0].segments_m[0]
+    assert first[0] == pytest.approx(1.9, abs=0.1) and first[1] > np.percentile(y_in_range, 50)
+
+    off = dataclasses.replace(ParserConfig(), far_floor=dataclasses.replace(ParserConfig().far_floor,
+                                                                            unread_walls=False))
+    before = parse_frame(frame, off, SensorConfig())
+    # Beyond the range only: the side wall's far part, where the floor seen in colour ends on it.
+    assert all(s0 > 4.5 for w in before.walls.walls if w.far and w.axis == 0 for s0, _ in w.segments_m)

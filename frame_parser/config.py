@@ -226,6 +226,9 @@ class WallsConfig:
     walls (one per axis) are offered there, unobserved like the backdrop (ours; 0 = off)."""
     blind_missing_share: float = 0.03
     """... the share of a band column's pixels that may hold readings (speckle)."""
+    blind_merge_m: float = 0.1
+    """A backdrop face this near a blind wall, parallel, is the same wall: the blind wall takes the
+    face's position and place, m (two hypotheses for one wall split its pixels; ours; 0 = both)."""
     backdrop_merge_rel: float = 0.04
     """A backdrop face this close to an observed parallel wall on its side of the camera, as a
     fraction of its distance, is that wall and is not added again (ours: two labels for one

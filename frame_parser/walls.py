@@ -215,8 +215,21 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     if config.blind_border_px > 0 and near_m > 0 and far_m > near_m and walls:
         for axis, position, segment in blind_walls(depth_m, intrinsics, rotation, height, near_m, far_m,
                                                     config.blind_border_px, config.blind_missing_share):
+            walls, position = _blind_takes_face(walls, axis, position, config.blind_merge_m)
             walls.append(Wall(len(walls), axis, position, (segment,), True, (), (0.0, float(top)), 0, blind=True))
     return WallSet(tuple(walls), labels)
+
+
+def _blind_takes_face(walls: list[Wall], axis: int, position_m: float, merge_m: float) -> tuple[list[Wall], float]:
+    """A backdrop face within ``merge_m`` of a blind wall at ``position_m``, parallel, is the same
+    wall: it leaves ``walls`` (the rest renumbered) and the blind wall takes its position -- where
+    the readings put it; two hypotheses for one wall split its pixels between them (ours)."""
+    same = [k for k, wall in enumerate(walls) if wall.backdrop and not wall.blind and wall.axis == axis
+            and np.sign(wall.position_m) == np.sign(position_m) and abs(wall.position_m - position_m) <= merge_m]
+    if not same:
+        return walls, position_m
+    k = same[0]
+    return [dataclasses.replace(w, wall_id=j) for j, w in enumerate(walls[:k] + walls[k + 1:])], walls[k].position_m
 
 
 def blind_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarray,

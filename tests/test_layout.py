@@ -280,6 +280,19 @@ def test_a_side_of_the_image_without_readings_where_the_floor_would_be_read_gets
     assert blind_walls(clear, k2, rotation2, 1.4, 0.5, 4.0, 8, 0.03) == []
 
 
+def test_a_backdrop_face_beside_a_blind_wall_is_that_wall():
+    from frame_parser.walls import Wall, _blind_takes_face
+
+    observed = Wall(0, 0, -2.0, ((0.5, 3.0),), False, (), (0.0, 2.5), 1000)
+    faces = [Wall(1, 1, 0.41, (), True, (), (0.0, 2.5), 0), Wall(2, 1, 4.6, (), True, (), (0.0, 2.5), 0)]
+    walls, position = _blind_takes_face([observed] + faces, 1, 0.38, 0.1)
+    assert position == 0.41 and [(w.wall_id, w.position_m) for w in walls] == [(0, -2.0), (1, 4.6)]
+    assert _blind_takes_face([observed] + faces, 1, 0.38, 0.0) == ([observed] + faces, 0.38)  # off: both
+    assert _blind_takes_face([observed] + faces, 0, 0.38, 0.1)[1] == 0.38  # the other axis
+    assert _blind_takes_face([observed] + faces, 1, -0.38, 0.1)[1] == -0.38  # the other side
+    assert _blind_takes_face([observed] + faces, 0, -1.95, 0.1)[1] == -1.95  # an observed wall is no face
+
+
 def test_a_blind_band_is_labelled_with_its_blind_wall_and_only_it(parsed_views):
     import dataclasses
 

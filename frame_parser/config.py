@@ -331,6 +331,11 @@ class LayoutConfig:
     far_floor_weight: float = 1.0
     """Weight of a far-floor pixel (:mod:`frame_parser.far_floor`) against a wall that would stand
     in front of it, as of a reading seen through the wall (ours)."""
+    walls_in_front_rel: float = 0.05
+    """A reading lying on an observed wall's plane (within this fraction of its depth) and this much
+    in front of the unobserved wall -- backdrop or far -- the layout gives its pixel shows that
+    wall there: the lintel over a doorway a far wall is seen through (ours; 0 = off, the paper's
+    2.5D model)."""
     default_ceiling_height_m: float = 0.0
     """Ceiling assumed for the 2.5D model when none was seen (raised to the highest wall point), m;
     0 = none: walls rise out of the image."""

@@ -462,6 +462,52 @@ def render_layout(intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: Wa
     return labels, depth
 
 
+def show_walls_in_front(labels: np.ndarray, depth_m: np.ndarray, readings_m: np.ndarray, intrinsics: CameraIntrinsics,
+                        frame: ManhattanFrame, walls: WallSet, tolerance_rel: float) -> None:
+    """Where the rendered model shows an unobserved wall, readings on an observed wall in front
+    show that wall (ours; in place).
+
+    The 2.5D model gives a column one wall from floor to ceiling: through a doorway, the far wall
+    beyond it (:mod:`frame_parser.far_floor`) or a backdrop face, so the lintel over the opening
+    -- read, on the doorway's wall -- gets the wall behind. A pixel whose reading lies on an
+    observed wall's plane (it is among that wall's pixels, ``walls.labels``, and the plane's depth
+    along its ray is within ``tolerance_rel`` of the reading) and at least that fraction in front
+    of the model's depth, where the model shows a backdrop or far wall, takes that wall's label and
+    the reading's depth. An observed wall the layout chose is left alone: the dynamic programme
+    weighed its readings.
+
+    Parameters
+    ----------
+    labels : (H, W) uint16
+        Rendered labels (:func:`render_layout`), updated.
+    depth_m : (H, W) float32
+        Rendered depth, updated.
+    readings_m : (H, W) float32
+        The frame's depth, 0 where none.
+    """
+    if not walls.walls:
+        return
+    unobserved = np.zeros(LABEL_WALL0 + len(walls.walls), bool)
+    unobserved[LABEL_WALL0:] = [wall.backdrop for wall in walls.walls]
+    on = walls.labels
+    rows, cols = np.nonzero((on >= 0) & (readings_m > 0) & unobserved[np.minimum(labels, len(unobserved) - 1)]
+                            & (readings_m < depth_m * (1.0 - tolerance_rel)))
+    if not len(rows):
+        return
+    wall = on[rows, cols]
+    rays_m = np.stack([(cols - intrinsics.cx) / intrinsics.fx, (rows - intrinsics.cy) / intrinsics.fy,
+                       np.ones(len(rows))], axis=1) @ frame.camera_from_manhattan
+    axes = np.array([w.axis for w in walls.walls])[wall]
+    positions = np.array([w.position_m for w in walls.walls])[wall]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        plane_m = positions / rays_m[np.arange(len(rows)), axes]
+    reading = readings_m[rows, cols]
+    on_plane = np.abs(plane_m - reading) <= tolerance_rel * reading
+    rows, cols = rows[on_plane], cols[on_plane]
+    labels[rows, cols] = LABEL_WALL0 + wall[on_plane]
+    depth_m[rows, cols] = reading[on_plane]
+
+
 @numba.njit(cache=True, nogil=True)
 def _render_pixels(column_x, row_y, rotation, side, span_wall, span_position, span_along_x, camera_height,
                    ceiling_height, above_camera, labels, depth):  # pragma: no cover - compiled

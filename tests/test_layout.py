@@ -506,3 +506,38 @@ def test_a_door_jamb_seen_at_a_slant_keeps_its_one_short_stretch():
     assert wall_segments(jamb, config) == ()
     (segment,) = wall_segments(jamb, config, min_length_m=config.min_width_m)
     assert segment[0] <= -1.47 and segment[1] >= -1.37 and segment[1] - segment[0] < config.min_segment_m
+
+
+def test_readings_on_an_observed_wall_in_front_of_an_unobserved_one_show_that_wall():
+    import dataclasses
+    from types import SimpleNamespace
+
+    from frame_parser.layout import show_walls_in_front
+    from frame_parser.walls import Wall, WallSet
+
+    k = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    level = SimpleNamespace(camera_from_manhattan=np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]))
+    # A doorway's wall y = 3 (observed: its lintel, rows 0-99, is read and among its pixels), the
+    # far wall y = 6 beyond the opening (unobserved), which the layout shows over columns 200-399.
+    doorway = Wall(0, 1, 3.0, ((-1.0, 1.0),), False, (), (0.0, 2.5), 5000)
+    far = Wall(1, 1, 6.0, ((-0.5, 0.5),), True, (), (0.0, 2.5), 0, far=True)
+    on_wall = np.full((480, 640), -1, np.int32)
+    on_wall[:100] = 0
+    walls = WallSet((doorway, far), on_wall)
+    readings = np.zeros((480, 640), np.float32)
+    readings[:100] = 3.0
+    readings[100:120, 250:300] = 2.0  # something read nearer, not on the wall's plane (it stays)
+    on_wall[100:120, 250:300] = 0
+    labels = np.full((480, 640), 10, np.uint16)
+    labels[:, 200:400] = 11
+    depth = np.where(labels == 11, 6.0, 3.0).astype(np.float32)
+    shown, shown_depth = labels.copy(), depth.copy()
+    show_walls_in_front(shown, shown_depth, readings, k, level, walls, 0.05)
+    assert (shown[:100, 200:400] == 10).all() and np.allclose(shown_depth[:100, 200:400], 3.0)  # the lintel
+    assert (shown[100:, 200:400] == 11).all()  # the opening, and what stands in it off the wall's plane
+    assert (shown[:, :200] == 10).all() and (shown[:, 400:] == 10).all()
+    # Where the layout chose an observed wall it stays, whatever lies in front.
+    observed = dataclasses.replace(far, backdrop=False, far=False)
+    kept = labels.copy()
+    show_walls_in_front(kept, depth.copy(), readings, k, level, WallSet((doorway, observed), on_wall), 0.05)
+    assert (kept == labels).all()

@@ -473,7 +473,7 @@ def show_walls_in_front(labels: np.ndarray, depth_m: np.ndarray, readings_m: np.
     observed wall's plane (it is among that wall's pixels, ``walls.labels``, and the plane's depth
     along its ray is within ``tolerance_rel`` of the reading) and at least that fraction in front
     of the model's depth, where the model shows a backdrop or far wall, takes that wall's label and
-    the reading's depth. An observed wall the layout chose is left alone: the dynamic programme
+    depth (the plane's, along the ray). An observed wall the layout chose is left alone: the dynamic programme
     weighed its readings.
 
     Parameters
@@ -505,7 +505,7 @@ def show_walls_in_front(labels: np.ndarray, depth_m: np.ndarray, readings_m: np.
     on_plane = np.abs(plane_m - reading) <= tolerance_rel * reading
     rows, cols = rows[on_plane], cols[on_plane]
     labels[rows, cols] = LABEL_WALL0 + wall[on_plane]
-    depth_m[rows, cols] = reading[on_plane]
+    depth_m[rows, cols] = plane_m[on_plane]
 
 
 @numba.njit(cache=True, nogil=True)

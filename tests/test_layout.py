@@ -116,7 +116,12 @@ def test_the_rendered_layout_is_the_2p5d_model_pixel_by_pixel(parsed_views):
             piece = parse.walls.walls[label[k] - 10]
             assert points_m[k, piece.axis] == pytest.approx(piece.position_m, abs=1e-4 * float(depth[rows[k], cols[k]]))
             assert -1e-4 <= height[k] <= layout.ceiling_height_m + 1e-4
-            assert layout.spans[span[k]][2] == label[k] - 10 or near_a_start[k]  # the wall of the ray's span
+            shown = layout.spans[span[k]][2]
+            # The wall of the ray's span, or an observed one in front of the unobserved wall there
+            # (show_walls_in_front: a lintel over a doorway).
+            in_front = (parse.walls.walls[shown].backdrop and not piece.backdrop
+                        and parse.walls.labels[rows[k], cols[k]] == piece.wall_id)
+            assert shown == label[k] - 10 or near_a_start[k] or in_front
 
 
 def test_a_frame_without_depth_is_a_result_not_a_crash():
@@ -533,7 +538,9 @@ def test_readings_on_an_observed_wall_in_front_of_an_unobserved_one_show_that_wa
     depth = np.where(labels == 11, 6.0, 3.0).astype(np.float32)
     shown, shown_depth = labels.copy(), depth.copy()
     show_walls_in_front(shown, shown_depth, readings, k, level, walls, 0.05)
-    assert (shown[:100, 200:400] == 10).all() and np.allclose(shown_depth[:100, 200:400], 3.0)  # the lintel
+    x_n, y_n = k.normalized_grid()
+    plane_m = 3.0 / (np.stack([x_n, y_n, np.ones_like(x_n)], -1) @ level.camera_from_manhattan.T.T)[..., 1]
+    assert (shown[:100, 200:400] == 10).all() and np.allclose(shown_depth[:100, 200:400], plane_m[:100, 200:400])
     assert (shown[100:, 200:400] == 11).all()  # the opening, and what stands in it off the wall's plane
     assert (shown[:, :200] == 10).all() and (shown[:, 400:] == 10).all()
     # Where the layout chose an observed wall it stays, whatever lies in front.

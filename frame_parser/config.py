@@ -205,6 +205,9 @@ class WallsConfig:
     touching the end but near enough that the corner between is hidden (a cabinet in a corner; ours)."""
     bin_m: float = 0.05
     """Histogram bin along a wall for finding its segments, m."""
+    segment_end_percentile: float = 0.2
+    """A segment ends at this percentile of its points' positions (and 100 minus it), not at its
+    end bins' outer edges (ours; negative = the bins' edges)."""
     min_bin_points: int = 4
     """Points that make a bin occupied."""
     max_gap_m: float = 0.15

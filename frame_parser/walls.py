@@ -450,6 +450,9 @@ def wall_segments(run_m: np.ndarray, config: WallsConfig, weight: float = 1.0,
                   min_length_m: float | None = None) -> tuple[tuple[float, float], ...]:
     """Contiguous stretches of positions along a wall (histogram, small gaps closed).
 
+    A stretch runs between the extreme positions of its points (their ``segment_end_percentile``
+    and 100 minus it, against stray points), not between its first and last bins' outer edges,
+    which lie up to ``bin_m`` beyond: at a doorway or a jamb that much moved a corner by 5-10 px.
     ``weight``: pixels each position stands for (the positions may be a sample);
     ``min_length_m``: shorter stretches are dropped (``config.min_segment_m`` if None).
     """
@@ -475,6 +478,9 @@ def wall_segments(run_m: np.ndarray, config: WallsConfig, weight: float = 1.0,
     out = []
     for a, b in segments:
         s0, s1 = (lo + a) * config.bin_m, (lo + b + 1) * config.bin_m
+        if config.segment_end_percentile >= 0:  # the stretch's own ends, not its bins' outer edges
+            inside = run_m[(run_m >= s0) & (run_m <= s1)]
+            s0, s1 = np.percentile(inside, [config.segment_end_percentile, 100.0 - config.segment_end_percentile])
         if s1 - s0 >= min_length_m:
             out.append((float(s0), float(s1)))
     return tuple(out)

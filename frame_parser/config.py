@@ -206,8 +206,9 @@ class WallsConfig:
     bin_m: float = 0.05
     """Histogram bin along a wall for finding its segments, m."""
     segment_end_percentile: float = 0.2
-    """A segment ends at this percentile of its points' positions (and 100 minus it), not at its
-    end bins' outer edges (ours; negative = the bins' edges)."""
+    """Once the walls are chosen, a segment ends at this percentile of its points' positions (and
+    100 minus it), not at its end bins' outer edges, up to ``bin_m`` beyond (ours; negative = the
+    bins' edges)."""
     min_bin_points: int = 4
     """Points that make a bin occupied."""
     max_gap_m: float = 0.15

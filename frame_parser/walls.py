@@ -165,6 +165,7 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     walls = []
     at_border: dict[int, tuple[bool, bool]] = {}  # wall index -> its (first, last) end is cut by the image's side
     at_bottom: set[int] = set()  # wall indices the image's bottom border cuts
+    runs: list[tuple[np.ndarray, np.ndarray]] = []  # per wall: its points' positions along it, all and low
     for group in groups:
         axis = group[0][0]
         coords = np.concatenate([p[4] for p in group])
@@ -202,10 +203,18 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         walls.append(Wall(index, axis, position, segments, False, tuple(sorted(p[2] for p in group)),
                           (float(z0), float(z1)), int(sum(len(p[3]) for p in group)),
                           wall_segments(run[low], config, weight=step)))
+        runs.append((run, run[low]))
+    kept = list(range(len(walls)))
     if config.protrusion_width_m[1] > 0:
         furniture = protrusions(walls, config, frame.ceiling_height_m, at_border, at_bottom)
         if furniture:
             walls, labels = _without(walls, labels, furniture)
+            kept = [k for k in kept if k not in furniture]
+    if config.segment_end_percentile >= 0:
+        q = config.segment_end_percentile
+        walls = [dataclasses.replace(wall, segments_m=ends_at_points(wall.segments_m, runs[k][0], q),
+                                     low_segments_m=ends_at_points(wall.low_segments_m, runs[k][1], q))
+                 for wall, k in zip(walls, kept)]
     x0, x1, y0, y1 = frame.backdrop_m
     top = frame.ceiling_height_m or height
     for axis, position in ((AXIS_X, x0), (AXIS_X, x1), (AXIS_Y, y0), (AXIS_Y, y1)):
@@ -450,9 +459,8 @@ def wall_segments(run_m: np.ndarray, config: WallsConfig, weight: float = 1.0,
                   min_length_m: float | None = None) -> tuple[tuple[float, float], ...]:
     """Contiguous stretches of positions along a wall (histogram, small gaps closed).
 
-    A stretch runs between the extreme positions of its points (their ``segment_end_percentile``
-    and 100 minus it, against stray points), not between its first and last bins' outer edges,
-    which lie up to ``bin_m`` beyond: at a doorway or a jamb that much moved a corner by 5-10 px.
+    A stretch runs from its first bin's lower edge to its last bin's upper edge (up to ``bin_m``
+    beyond its points; :func:`ends_at_points` moves the ends onto them).
     ``weight``: pixels each position stands for (the positions may be a sample);
     ``min_length_m``: shorter stretches are dropped (``config.min_segment_m`` if None).
     """
@@ -478,11 +486,26 @@ def wall_segments(run_m: np.ndarray, config: WallsConfig, weight: float = 1.0,
     out = []
     for a, b in segments:
         s0, s1 = (lo + a) * config.bin_m, (lo + b + 1) * config.bin_m
-        if config.segment_end_percentile >= 0:  # the stretch's own ends, not its bins' outer edges
-            inside = run_m[(run_m >= s0) & (run_m <= s1)]
-            s0, s1 = np.percentile(inside, [config.segment_end_percentile, 100.0 - config.segment_end_percentile])
         if s1 - s0 >= min_length_m:
             out.append((float(s0), float(s1)))
+    return tuple(out)
+
+
+def ends_at_points(segments: tuple[tuple[float, float], ...], run_m: np.ndarray, percentile: float
+                   ) -> tuple[tuple[float, float], ...]:
+    """Segments moved in to where their points end: the ``percentile`` and 100 minus it of the
+    positions within each (against stray points), not its bins' outer edges (ours).
+
+    A segment from :func:`wall_segments` reaches up to one bin beyond its points at each end, and
+    its ends become interval end points: at a doorway or a jamb 5 cm at 3 m moved a corner by
+    5-10 px. The walls' own rules (furniture, jambs) keep the bins' ends they were set for.
+    """
+    out = []
+    for s0, s1 in segments:
+        inside = run_m[(run_m >= s0) & (run_m <= s1)]
+        if len(inside):
+            s0, s1 = np.percentile(inside, [percentile, 100.0 - percentile])
+        out.append((float(s0), float(s1)))
     return tuple(out)
 
 

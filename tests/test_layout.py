@@ -507,27 +507,25 @@ def test_a_door_jamb_seen_at_a_slant_keeps_its_one_short_stretch():
     from frame_parser.walls import wall_segments
 
     config = WallsConfig()
-    jamb = np.linspace(-1.47, -1.36, 400)  # 11 cm of a 15 cm jamb: wider than min_width_m, shorter than min_segment_m
+    jamb = np.linspace(-1.47, -1.37, 400)  # 10 cm of a 15 cm jamb: wider than min_width_m, shorter than min_segment_m
     assert wall_segments(jamb, config) == ()
     (segment,) = wall_segments(jamb, config, min_length_m=config.min_width_m)
-    assert segment == pytest.approx((-1.47, -1.36), abs=1e-3) and segment[1] - segment[0] < config.min_segment_m
+    assert segment[0] <= -1.47 and segment[1] >= -1.37 and segment[1] - segment[0] < config.min_segment_m
 
 
 def test_a_segment_ends_where_its_points_do_not_at_its_bins_edges():
-    import dataclasses
-
     from frame_parser.config import WallsConfig
-    from frame_parser.walls import wall_segments
+    from frame_parser.walls import ends_at_points, wall_segments
 
     config = WallsConfig()
     wall = np.concatenate([np.linspace(0.52, 1.37, 2000), np.linspace(1.63, 2.91, 3000)])  # a doorway between
-    assert np.allclose(wall_segments(wall, config), [(0.52, 1.37), (1.63, 2.91)], atol=0.005)
+    bins = wall_segments(wall, config)
+    assert np.allclose(bins, [(0.5, 1.4), (1.6, 2.95)])  # up to one bin beyond the points
+    assert np.allclose(ends_at_points(bins, wall, 0.2), [(0.52, 1.37), (1.63, 2.91)], atol=0.005)
     # Stray points beyond the 0.2 / 99.8 percentiles do not stretch it.
     strays = np.concatenate([wall[:2000], [0.505, 1.395]])
-    assert np.allclose(wall_segments(strays, config), [(0.52, 1.37)], atol=0.005)
-    # The bins' edges (negative percentile): up to one bin beyond.
-    edges = dataclasses.replace(config, segment_end_percentile=-1.0)
-    assert np.allclose(wall_segments(wall, edges), [(0.5, 1.4), (1.6, 2.95)])
+    assert np.allclose(ends_at_points(((0.5, 1.4),), strays, 0.2), [(0.52, 1.37)], atol=0.005)
+    assert ends_at_points((), wall, 0.2) == ()
 
 
 def test_readings_on_an_observed_wall_in_front_of_an_unobserved_one_show_that_wall():

@@ -28,9 +28,10 @@ FLOORS = {
     # reached 0.919, 4 with blind walls (walls.blind_border_px; 0.917, 4 without), after a wall seen in
     # front of another counted more than clutter (layout.wall_front_weight 0.6; 0.909, 4 at 0.3)
     # reached 0.940, 4 with the far floor (parser.far_floor; 0.919, 4 without); 0.945, 5 with what ends
-    # the far floor counted too and walls.free_top_of_read; 0.970, 6 with segments ending at their
-    # points, not their bins' edges (walls.segment_end_percentile)
-    "office_corridor.toml": (0.965, 6),
+    # the far floor counted too and walls.free_top_of_read; 0.959, 5 with segments ending at their
+    # points, not their bins' edges, once the walls are chosen (walls.segment_end_percentile; 0.970, 6
+    # when the furniture rule saw the tighter ends too, which cost other sets' cabinets)
+    "office_corridor.toml": (0.955, 5),
     # reached 0.967, 5 (0.964, 5 at wall_front_weight 0.3; 0.966, 5 before 7ca5578; 0.970, 6 at 9e82382)
     # reached 0.975, 6 with the far floor (0.967, 5 without); 0.978, 5 with what ends the far floor
     # counted too and walls.free_top_of_read (the sixth view lost to the first); 0.987, 6 with

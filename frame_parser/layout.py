@@ -473,8 +473,8 @@ def show_walls_in_front(labels: np.ndarray, depth_m: np.ndarray, readings_m: np.
     observed wall's plane (it is among that wall's pixels, ``walls.labels``, and the plane's depth
     along its ray is within ``tolerance_rel`` of the reading) and at least that fraction in front
     of the model's depth, where the model shows a backdrop or far wall, takes that wall's label and
-    depth (the plane's, along the ray). An observed wall the layout chose is left alone: the dynamic programme
-    weighed its readings.
+    depth (the plane's, along the ray). An observed wall the layout chose is left alone: the
+    dynamic programme weighed its readings.
 
     Parameters
     ----------

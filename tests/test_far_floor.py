@@ -27,8 +27,8 @@ def _rays():
 def _corridor(floor_rgb=(150, 95, 50), wall_rgb=(150, 150, 160), seed=0, doorway_m=None, sides_m=SIDES_M):
     """A camera 1.4 m above the floor of a corridor (walls x = -1 and x = 1.2, end wall y = 8),
     pitched down 12 deg, facing the end; depth only within 4.5 m (Manhattan frame x right, y
-    forward, z up). ``sides_m``: the side walls' x instead. ``doorway_m`` (y0, y1): an opening in the right wall there, a room's wall
-    x = 2.4 seen through it. Returns the frame, its true depth and the true label per pixel (1
+    forward, z up). ``sides_m``: the side walls' x instead. ``doorway_m`` (y0, y1): an opening
+    in the right wall there, a room's wall x = 2.4 seen through it. Returns the frame, its true depth and the true label per pixel (1
     floor, 10 + k: side walls 0, 1; end wall 2; the room's wall 4)."""
     k, rays_m = _rays()
     with np.errstate(divide="ignore", invalid="ignore"):

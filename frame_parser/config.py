@@ -284,6 +284,25 @@ class FarFloorConfig:
     """A far wall's points split into segments at gaps wider than this fraction of its distance."""
     observed_rel: float = 0.04
     """A far wall this close to an observed or backdrop wall (fraction of its distance) is dropped."""
+    through_openings: bool = True
+    """Where the floor's readings reach an observed wall's plane with no reading of the wall above
+    them -- a doorway -- the run goes on over the next room's floor in its own colour (ours)."""
+    opening_rel: float = 0.05
+    """The floor ends on the wall's plane when within this fraction of the wall's distance of it."""
+    opening_beyond_rel: float = 0.05
+    """... or beyond it by at most this fraction (the next room's floor read past the doorway)."""
+    opening_margin_m: float = 0.5
+    """... and where its ray crosses the wall within this of the wall's observed extent, m."""
+    opening_read_chance: float = 0.3
+    """An opening's wall must be this likely to be read there (its depth against the dropout ramp) ..."""
+    opening_read_share: float = 0.2
+    """... and its band read less than this share as often as that."""
+    opening_band_px: int = 4
+    """The next room's floor colour from this many rows above the floor's last reading, px."""
+    opening_grow: int = 2
+    """The colour model is rebuilt this many times from the run it gave (the floor's shading)."""
+    opening_gap_px: int = 3
+    """Doorway columns this far apart are one opening (one colour model), px."""
 
 
 @dataclass(frozen=True)
@@ -312,6 +331,9 @@ class LayoutConfig:
     missing_in_range_weight: float = 1.0
     """... and where the wall would lie within its reliable range, facing it: the sensor would have
     measured the wall, so it is not there (an opening looked through into the distance)."""
+    missing_ramp: bool = False
+    """Over the sensor's dropout ramp the weight goes linearly from ``missing_in_range_weight`` to
+    ``missing_weight``, as the chance of a reading falls (ours; false: a step at the ramp's start)."""
     discontinuity_penalty: float = 0.03
     """Transition cost between neighbouring intervals whose walls do not meet (the paper's 0.03)."""
     observed_break_weight: float = 0.3

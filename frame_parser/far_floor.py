@@ -65,6 +65,9 @@ class FarFloor:
     unread : (N,) bool
         Boundary points within the sensor's reliable range: where the floor's readings end on an
         unread wall (``config.unread_walls``); their walls are far walls too.
+    openings : (H, W) float32 or None
+        Unread pixels seen through a doorway, with the depth where the floor ends there (less
+        ``opening_rel``), m (0 elsewhere); see :func:`_through_openings`.
     """
 
     mask: np.ndarray
@@ -73,34 +76,51 @@ class FarFloor:
     boundary_px: np.ndarray
     walls: WallSet
     unread: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    openings: np.ndarray | None = None
+    """(H, W) float32 or None: unread pixels seen through a doorway (``config.through_openings``),
+    from the floor's end up to the wall's readings over it, holding the depth where the floor
+    ends there, less ``opening_rel`` (0 elsewhere): a wall nearer than that, in the sensor's
+    range, would have been read."""
+
+
+def colour_bins(rgb: np.ndarray, bins: tuple[int, int, int]) -> np.ndarray:
+    """(H, W) int32: each pixel's bin of a (hue, saturation, value) histogram of ``bins`` bins."""
+    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV_FULL)
+    shift = [8 - int(np.log2(b)) for b in bins]  # bins are powers of two: index = value >> shift
+    return (((hsv[..., 0] >> shift[0]).astype(np.int32) * bins[1] + (hsv[..., 1] >> shift[1])) * bins[2]
+            + (hsv[..., 2] >> shift[2]))
 
 
 def floor_likeness(rgb: np.ndarray, floor: np.ndarray, other: np.ndarray, bins: tuple[int, int, int],
-                   window_px: int) -> np.ndarray:
+                   window_px: int, index: np.ndarray | None = None) -> np.ndarray:
     """(H, W) float32 in [0, 1]: how much a pixel's colour looks like the floor's.
 
     The ratio h_floor / (h_floor + h_other + u) of the two colour histograms (each a
     distribution, so equal priors) and a uniform one u (a colour neither has shown much of is no
     evidence: a carpet beyond the range in a bin where a few shaded floor pixels fell), looked
     up per pixel and averaged over ``window_px`` x ``window_px``.
-    ``floor`` and ``other`` are (H, W) bool masks of the pixels that build the two histograms.
+    ``floor`` and ``other`` are (H, W) bool masks of the pixels that build the two histograms;
+    ``index``: :func:`colour_bins` of ``rgb``, when already computed.
     """
-    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV_FULL)
-    shift = [8 - int(np.log2(b)) for b in bins]  # bins are powers of two: index = value >> shift
-    index = (((hsv[..., 0] >> shift[0]).astype(np.int32) * bins[1] + (hsv[..., 1] >> shift[1])) * bins[2]
-             + (hsv[..., 2] >> shift[2]))
+    if index is None:
+        index = colour_bins(rgb, bins)
+    return cv2.blur(likeness_table(index, floor, other, bins)[index], (window_px, window_px))
+
+
+def likeness_table(index: np.ndarray, floor: np.ndarray, other: np.ndarray, bins: tuple[int, int, int]
+                   ) -> np.ndarray:
+    """(bins product,) float32: :func:`floor_likeness`'s ratio per colour bin, before smoothing."""
     size = bins[0] * bins[1] * bins[2]
     h_floor = np.bincount(index[floor], minlength=size).astype(np.float64)
     h_other = np.bincount(index[other], minlength=size).astype(np.float64)
     h_floor /= max(h_floor.sum(), 1.0)
     h_other /= max(h_other.sum(), 1.0)
-    ratio = (h_floor / (h_floor + h_other + 1.0 / size)).astype(np.float32)
-    return cv2.blur(ratio[index], (window_px, window_px))
+    return (h_floor / (h_floor + h_other + 1.0 / size)).astype(np.float32)
 
 
 def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet,
                    frame: ManhattanFrame, walls: WallSet, config: FarFloorConfig, far_m: float,
-                   reliable_m: tuple[float, float] | None = None) -> FarFloor:
+                   reliable_m: tuple[float, float] | None = None, grazing_deg: float = 90.0) -> FarFloor:
     """The far floor, its boundary points and the far walls (see the module's text).
 
     ``far_m``: the farthest depth the sensor reads at all, m; a boundary point must lie beyond
@@ -108,6 +128,7 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     ``reliable_m``: (nearest, farthest) depth the sensor reads reliably, m; with
     ``config.unread_walls``, the floor's readings ending within it on unread rows that do not
     look like floor mark an *unread wall* there (one the sensor missed: met at a grazing angle).
+    ``grazing_deg``: the sensor reads no surface met at a larger incidence, degrees.
     """
     h, w = depth_m.shape
     nothing = FarFloor(np.zeros((h, w), bool), np.zeros((h, w), bool), np.zeros((0, 2)), np.zeros((0, 2), np.int64),
@@ -123,11 +144,11 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     reference = floor & (depth_m > config.reference_depth_m)
     if reference.sum() < config.min_floor_px:
         reference = floor
-    likeness = floor_likeness(rgb, reference, other, config.bins, config.window_px)
+    index = colour_bins(rgb, config.bins)
+    likeness = floor_likeness(rgb, reference, other, config.bins, config.window_px, index)
     looks_floor = likeness > config.likeness
 
     # Per column: its topmost floor reading, then the run up from it of unread, floor-like pixels.
-    rows = np.arange(h)[:, None]
     top = np.where(floor.any(axis=0), np.argmax(floor, axis=0), -1)  # (W,), -1: no floor in the column
     # A reading on the floor plane (the sparse ones near the range's end) continues the run too.
     rays_z = (((np.arange(h) - intrinsics.cy) / intrinsics.fy)[:, None] * frame.camera_from_manhattan[1, 2]
@@ -137,24 +158,14 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
         floor_depth = np.where(rays_z < -1e-6, frame.camera_height_m / -rays_z, np.inf)
     on_floor = read & (np.abs(depth_m - floor_depth) < config.floor_band_rel * floor_depth)
     free = on_floor | (~read & looks_floor)
-    if config.max_gap_px > 0:  # a dark plank or a grout line on the floor does not end it
-        kernel = np.ones((config.max_gap_px + 1, 1), np.uint8)
-        free = cv2.morphologyEx(free.astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool) | free
-    blocked = ~free & (rows < top[None, :])
-    # The lowest blocked row above the floor's top ends the run; the run is the rows between.
-    last_blocked = np.where(blocked.any(axis=0), h - 1 - np.argmax(blocked[::-1], axis=0), -1)
-    start = last_blocked + 1  # first row of the run (its top)
-    length = top - start
-    columns = np.flatnonzero((top > 0) & (last_blocked >= 0) & ((length >= config.min_run_px) | config.unread_walls))
+    columns, stop_rows, length, last_blocked = _run_ends(free, read, top, config, config.unread_walls)
+    openings = None
+    if config.through_openings and reliable_m is not None:
+        columns, stop_rows, length, openings = _through_openings(
+            columns, stop_rows, length, last_blocked, read, floor, on_floor, top, index, intrinsics, frame, walls,
+            config, (reliable_m[0], reliable_m[1], far_m), np.cos(np.radians(grazing_deg)))
     if not len(columns):
         return nothing
-    # The run must end on something unread that is not floor (a wall beyond the range), not on a
-    # reading, and the ``end_rows`` above its end must stay so.
-    stop_rows = last_blocked[columns]
-    above = np.clip(stop_rows[None, :] - np.arange(config.end_rows)[:, None], 0, h - 1)  # (end_rows, n)
-    ends = (~read[stop_rows, columns] & (free[above, columns[None, :]].mean(axis=0) <= config.end_floor_share)
-            & (read[above, columns[None, :]].mean(axis=0) <= config.end_floor_share))
-    columns, stop_rows, length = columns[ends], stop_rows[ends], length[columns[ends]]
     # The boundary point: where the run's top pixel's ray meets the floor, beyond the sensor's range.
     x_n = (columns - intrinsics.cx) / intrinsics.fx
     y_n = (stop_rows + 0.5 - intrinsics.cy) / intrinsics.fy
@@ -184,7 +195,171 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0, far=True)
              for k, (axis, position, segments) in enumerate(far)]
     out_walls = WallSet(walls.walls + tuple(added), walls.labels) if added else walls
-    return FarFloor(mask, face, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls, ~beyond)
+    return FarFloor(mask, face, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls, ~beyond, openings)
+
+
+def _run_ends(free: np.ndarray, read: np.ndarray, top: np.ndarray, config: FarFloorConfig,
+              short_runs: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each column's run of ``free`` pixels up from its topmost floor reading ``top``, and its end.
+
+    Returns the columns whose run ends on something unread that is not floor (a wall beyond the
+    range), not on a reading, with the ``end_rows`` above its end staying so; each one's stop row
+    (the row above the run's top) and run length, rows (runs shorter than ``min_run_px`` only with
+    ``short_runs``); and every column's stop row, (W,), -1 where none.
+    """
+    h = free.shape[0]
+    rows = np.arange(h)[:, None]
+    if config.max_gap_px > 0:  # a dark plank or a grout line on the floor does not end it
+        kernel = np.ones((config.max_gap_px + 1, 1), np.uint8)
+        free = cv2.morphologyEx(free.astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool) | free
+    blocked = ~free & (rows < top[None, :])
+    # The lowest blocked row above the floor's top ends the run; the run is the rows between.
+    last_blocked = np.where(blocked.any(axis=0), h - 1 - np.argmax(blocked[::-1], axis=0), -1)
+    length = top - (last_blocked + 1)
+    columns = np.flatnonzero((top > 0) & (last_blocked >= 0) & ((length >= config.min_run_px) | short_runs))
+    stop_rows = last_blocked[columns]
+    above = np.clip(stop_rows[None, :] - np.arange(config.end_rows)[:, None], 0, h - 1)  # (end_rows, n)
+    ends = (~read[stop_rows, columns] & (free[above, columns[None, :]].mean(axis=0) <= config.end_floor_share)
+            & (read[above, columns[None, :]].mean(axis=0) <= config.end_floor_share))
+    return columns[ends], stop_rows[ends], length[columns[ends]], last_blocked
+
+
+def _floor_points_m(columns: np.ndarray, rows: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame
+                    ) -> np.ndarray:
+    """(N, 2) where the rays through the pixels' lower edges meet the floor, x, y in the Manhattan
+    frame, m (NaN where a ray does not point down)."""
+    x_n = (columns - intrinsics.cx) / intrinsics.fx
+    y_n = (rows + 0.5 - intrinsics.cy) / intrinsics.fy
+    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=1) @ frame.camera_from_manhattan
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(rays_m[:, 2] < -1e-6, frame.camera_height_m / -rays_m[:, 2], np.nan)
+    return rays_m[:, :2] * t[:, None]
+
+
+def _floor_depth(columns: np.ndarray, rows: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame
+                 ) -> np.ndarray:
+    """(N,) the depth (camera z) at which the rays through the pixels' centres meet the floor, m
+    (inf where a ray does not point down)."""
+    x_n = (columns - intrinsics.cx) / intrinsics.fx
+    y_n = (rows + 0.5 - intrinsics.cy) / intrinsics.fy
+    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=1) @ frame.camera_from_manhattan
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(rays_m[:, 2] < -1e-6, frame.camera_height_m / -rays_m[:, 2], np.inf)
+
+
+def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray, last_blocked: np.ndarray,
+                      read: np.ndarray, floor: np.ndarray, on_floor: np.ndarray, top: np.ndarray,
+                      index: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: WallSet,
+                      config: FarFloorConfig, range_m: tuple[float, float, float], cos_grazing: float
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """The floor through a doorway: the next room's floor, in its own colour (ours).
+
+    A column whose floor (its readings, or unread pixels of its colour) ends on an observed wall's
+    plane (to within ``opening_rel`` of its distance, either side) with no reading above -- where the wall
+    would have been read -- looks through an opening in that wall down to the floor: a doorway.
+    What shows right above the floor's end there is the next room's floor, whatever its colour;
+    the run goes on up over pixels that look like *it* (a colour model from the
+    ``opening_band_px`` rows above the floor's end, per opening, rebuilt ``opening_grow`` times
+    from the run it gave) and ends where the next room's wall stands. Such runs replace the
+    columns' runs over the near floor's colour, which stopped at the threshold.
+    The wall is not there when its band is read less than ``opening_read_share`` as often as the
+    sensor would read it (certainly within its reliable range, less and less over its dropout
+    ramp: ``range_m`` = (nearest reading, ramp start, farthest reading), m; never where met more obliquely than
+    the grazing angle, ``cos_grazing`` its cosine) and it would be read at least
+    ``opening_read_chance`` of the time.
+    ``last_blocked``: (W,) each column's row above that run, -1 where none.
+    Returns ``columns, stop_rows, length`` with them, and the openings: (H, W) float32, each
+    opening column's unread pixels from the floor's end up to the wall's readings over it (the
+    lintel: ``end_rows`` read rows) hold the depth where the floor ends, less ``opening_rel``
+    of it (0 elsewhere), or None.
+    """
+    h, w = read.shape
+    observed = [wall for wall in walls.observed if not wall.far and wall.segments_m]
+    floor_end = last_blocked + 1  # the topmost row of each column's floor run
+    candidates = np.flatnonzero((top > 0) & (last_blocked >= config.opening_band_px))
+    if not observed or not len(candidates):
+        return columns, stop_rows, length, None
+    # The band above the floor's end must be unread (the wall is not there).
+    band_rows = floor_end[candidates][None, :] - 1 - np.arange(config.opening_band_px)[:, None]
+    open_band = (~read[band_rows, candidates[None, :]]).mean(axis=0) >= 1.0 - config.end_floor_share
+    candidates = candidates[open_band]
+    points_m = _floor_points_m(candidates, floor_end[candidates], intrinsics, frame)
+    # The chance the sensor reads the wall there (its depth against the dropout ramp), per column.
+    x_n = (candidates - intrinsics.cx) / intrinsics.fx
+    y_n = (floor_end[candidates] - 0.5 - intrinsics.cy) / intrinsics.fy
+    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=1) @ frame.camera_from_manhattan  # depth 1 per unit
+    read_chance = np.zeros(len(candidates))
+    for wall in observed:
+        a, p = wall.axis, wall.position_m
+        with np.errstate(invalid="ignore", divide="ignore"):
+            beyond = points_m[:, a] * np.sign(p) / abs(p) - 1.0
+            reached = (beyond >= -config.opening_rel) & (beyond <= config.opening_beyond_rel)
+            along = points_m[:, 1 - a] * p / points_m[:, a]  # where the ray crosses the wall
+            depth = p / rays_m[:, a]
+        lo = min(s for s, _ in wall.segments_m) - config.opening_margin_m
+        hi = max(e for _, e in wall.segments_m) + config.opening_margin_m
+        chance = np.clip((range_m[2] - depth) / max(range_m[2] - range_m[1], 1e-6), 0.0, 1.0)
+        chance[depth < range_m[0]] = 0.0  # nearer than the sensor reads
+        chance[np.abs(rays_m[:, a]) < cos_grazing * np.linalg.norm(rays_m, axis=1)] = 0.0  # met too obliquely
+        read_chance = np.where(reached & (along >= lo) & (along <= hi), np.maximum(read_chance, chance), read_chance)
+    through = read_chance > 0
+    candidates, read_chance = candidates[through], read_chance[through]
+    if len(candidates) < config.min_columns:
+        return columns, stop_rows, length, None
+    other = read & ~floor
+    breaks = np.flatnonzero(np.diff(candidates) > config.opening_gap_px) + 1
+    openings = np.zeros((h, w), np.float32)
+    new_columns, new_stops = [], []
+    for piece, chance in zip(np.split(candidates, breaks), np.split(read_chance, breaks)):
+        if len(piece) < config.min_columns or chance.mean() < config.opening_read_chance:
+            continue  # too narrow; or the wall is too far for its missing readings to say much
+        band = np.zeros((h, w), bool)
+        band_rows = floor_end[piece][None, :] - 1 - np.arange(config.opening_band_px)[:, None]
+        band[band_rows, np.broadcast_to(piece, band_rows.shape)] = True
+        if read[band].mean() > config.opening_read_share * chance.mean():
+            continue  # read about as often as the wall would be: the wall is there
+        band &= ~read
+        c0, c1 = max(piece[0] - config.window_px, 0), min(piece[-1] + config.window_px + 1, w)
+        r1 = int(floor_end[piece].max())
+        piece_top = np.full(w, -1)
+        piece_top[piece] = floor_end[piece]
+        cols = stops = np.zeros(0, np.int64)
+        for _ in range(1 + config.opening_grow):
+            # The next room's floor's colour against everything read that is not the floor, looked
+            # up over the opening's columns only; then again from the run it gave (the floor's
+            # shading changes along it).
+            ratio = likeness_table(index, band, other, config.bins)
+            looks = np.zeros((h, w), bool)
+            looks[:r1, c0:c1] = (cv2.blur(ratio[index[:r1, c0:c1]], (config.window_px, config.window_px))
+                                 > config.likeness)
+            cols, stops, _, _ = _run_ends(on_floor | (~read & looks), read, piece_top, config, True)
+            band = np.zeros((h, w), bool)
+            for column, stop in zip(cols, stops):
+                band[stop + 1:floor_end[column], column] = True
+            band &= ~read
+            if not band.any():
+                break
+        new_columns.append(cols)
+        new_stops.append(stops)
+        ends_depth = _floor_depth(piece, floor_end[piece], intrinsics, frame)
+        for column, end_depth in zip(piece, ends_depth):  # up from the floor's end to the lintel (or the top)
+            above = read[:floor_end[column], column].astype(np.int32)
+            solid = np.flatnonzero(np.convolve(above, np.ones(config.end_rows, np.int32), "valid") == config.end_rows)
+            openings[solid[-1] + config.end_rows if len(solid) else 0:floor_end[column], column] = (
+                end_depth * (1.0 - config.opening_rel))
+    if not new_columns:
+        return columns, stop_rows, length, None
+    openings[read] = 0.0
+    if not openings.any():
+        openings = None
+    replaced = np.concatenate(new_columns)
+    replaced_stops = np.concatenate(new_stops)
+    keep = ~np.isin(columns, replaced)
+    all_columns = np.concatenate([columns[keep], replaced])
+    order = np.argsort(all_columns, kind="stable")
+    all_stops = np.concatenate([stop_rows[keep], replaced_stops])[order]
+    all_lengths = np.concatenate([length[keep], top[replaced] - replaced_stops - 1])[order]
+    return all_columns[order], all_stops, all_lengths, openings
 
 
 def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig

@@ -190,10 +190,11 @@ def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndar
     it is clutter (no best wall), ``wall_front_weight`` when it lies on
     another wall: a wall standing in front of j is no furniture that j may
     run on behind (ours).
-    ``measurable`` (n_w, N) bool marks where wall j, were it there, would lie
+    ``measurable`` (n_w, N) bool or float in [0, 1] marks where wall j, were it there, would lie
     within the sensor's reliable range and face it steeply enough to return
-    depth; a pixel without depth there counts ``missing_in_range_weight``
-    instead of ``missing_weight`` against j.
+    depth (or how likely it would be read there); a pixel without depth there counts
+    ``missing_in_range_weight`` instead of ``missing_weight`` against j (or in between, by that
+    likelihood).
     """
     n_w = len(t)
     if config.cost == "paper":
@@ -205,7 +206,7 @@ def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndar
         # clutter; no reading: missing.
         penalty = _occlusion_penalties(np.ascontiguousarray(t), np.ascontiguousarray(observed_disparity),
                                        np.ascontiguousarray(best, np.int32).ravel(),
-                                       np.zeros((0, 0), np.bool_) if measurable is None else measurable, band,
+                                       np.zeros((0, 0)) if measurable is None else measurable.astype(np.float64), band,
                                        config.front_weight, config.wall_front_weight,
                                        config.missing_in_range_weight, config.missing_weight)
     on_wall = np.flatnonzero((best >= 0) & (best < n_w))
@@ -222,36 +223,47 @@ def _occlusion_penalties(t, observed, best, measurable, band, front, wall_front,
     for j in range(n_walls):
         for p in range(n):
             if not observed[p] > 0:
-                penalty[j, p] = missing_in_range if measurable.shape[0] and measurable[j, p] else missing
+                seen = measurable[j, p] if measurable.shape[0] else 0.0
+                penalty[j, p] = missing + (missing_in_range - missing) * seen
             elif observed[p] > 1.0 / t[j, p] + band:
                 penalty[j, p] = wall_front if best[p] >= 0 else front
     return penalty
 
 
-def measurable_walls(rays_m: np.ndarray, t: np.ndarray, walls: WallSet, sensor: SensorConfig) -> np.ndarray:
-    """(n_w, N) bool: wall j, met by ray n at depth ``t[j, n]``, would give the sensor a reading.
+def measurable_walls(rays_m: np.ndarray, t: np.ndarray, walls: WallSet, sensor: SensorConfig,
+                     ramp: bool = False) -> np.ndarray:
+    """(n_w, N) float in [0, 1]: how likely wall j, met by ray n at depth ``t[j, n]``, would give
+    the sensor a reading.
 
-    Within ``[min_range_m, max_range_m - dropout_ramp_m]`` (before dropouts
-    start) and at an incidence below ``grazing_angle_deg``: a missing reading
+    1 within ``[min_range_m, max_range_m - dropout_ramp_m]`` (before dropouts
+    start) and at an incidence below ``grazing_angle_deg``, else 0: a missing reading
     there is evidence that wall j is not where the ray meets it (an opening
-    the sensor looked through into the distance), not an accident of range.
+    the sensor looked through into the distance), not an accident of range. With ``ramp``,
+    falling linearly over the dropout ramp to 0 at ``max_range_m``, as the sensor's dropouts
+    rise (ours: a doorway in a wall at the ramp is read nowhere, the wall beside it half the time).
     """
     near, far = sensor.min_range_m, sensor.max_range_m - sensor.dropout_ramp_m
+    ramp_m = sensor.dropout_ramp_m if ramp else 0.0
     cos_grazing = np.cos(np.radians(sensor.grazing_angle_deg))
     axes = np.array([wall.axis for wall in walls.walls], np.int64)
     return _measurable(np.ascontiguousarray(t), *(np.ascontiguousarray(rays_m[:, k]) for k in range(3)), axes,
-                       near, far, cos_grazing)
+                       near, far, ramp_m, cos_grazing)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _measurable(t, x, y, z, axes, near, far, cos_grazing):  # pragma: no cover - compiled
+def _measurable(t, x, y, z, axes, near, far, ramp_m, cos_grazing):  # pragma: no cover - compiled
     n_walls, n = t.shape
-    out = np.empty((n_walls, n), np.bool_)
+    out = np.zeros((n_walls, n))
     for p in range(n):
         norm = np.sqrt(x[p] * x[p] + y[p] * y[p] + z[p] * z[p])
         facing_x, facing_y = abs(x[p]) / norm > cos_grazing, abs(y[p]) / norm > cos_grazing
         for j in range(n_walls):
-            out[j, p] = near <= t[j, p] <= far and (facing_x if axes[j] == 0 else facing_y)
+            if not (facing_x if axes[j] == 0 else facing_y) or t[j, p] < near:
+                continue
+            if t[j, p] <= far:
+                out[j, p] = 1.0
+            elif t[j, p] < far + ramp_m:
+                out[j, p] = 1.0 - (t[j, p] - far) / ramp_m
     return out
 
 
@@ -374,7 +386,7 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     inside = _between_floor_and_ceiling(t, sampled_rays[:, 2], frame.camera_height_m, ceiling)
     sampled_depth = sampled_depth.ravel().astype(np.float64)
     observed = np.where(sampled_depth > 0, 1.0 / np.where(sampled_depth > 0, sampled_depth, 1.0), 0.0)
-    measurable = measurable_walls(sampled_rays, t, walls, sensor)
+    measurable = measurable_walls(sampled_rays, t, walls, sensor, config.missing_ramp)
     blind = [(j, _angular_extent(wall, intervals)) for j, wall in enumerate(walls.walls) if wall.blind]
     if blind:
         # In a blind band the floor would have been read: whatever blocks it is nearer than the
@@ -383,7 +395,7 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
         seeing = np.array([not wall.blind for wall in walls.walls])
         for _, (a0, a1) in blind:
             in_band = (theta > a0) & (theta < a1)
-            measurable[:, in_band] |= seeing[:, None] & (t[:, in_band] >= sensor.min_range_m)
+            measurable[:, in_band] = np.maximum(measurable[:, in_band], seeing[:, None] & (t[:, in_band] >= sensor.min_range_m))
     penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config, measurable)
     if far_floor is not None and config.cost == "occlusion":
         beyond = np.flatnonzero(far_floor.mask[::stride, ::stride].ravel())
@@ -396,6 +408,14 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
             floor_first = to_floor[None, :] < t[:, face]  # wall j would show this pixel as floor
             inside[:, face] |= floor_first
             penalty[:, face] = np.where(floor_first, config.far_floor_weight, penalty[:, face])
+        if far_floor.openings is not None:
+            # Seen through a doorway: a wall in front of where the floor ends that the sensor would
+            # read at all (nearer than its farthest reading) is not there, as within its reliable range.
+            opening_depth = far_floor.openings[::stride, ::stride].ravel()
+            through = np.flatnonzero(opening_depth)
+            readable = (t[:, through] <= sensor.max_range_m) & (t[:, through] < opening_depth[through])
+            penalty[:, through] = np.where(readable, np.maximum(penalty[:, through], config.missing_in_range_weight),
+                                           penalty[:, through])
     # A wall is a legal label on an interval only if it is in front of the camera at both end points.
     ends = intervals.direction(intervals.edges_rad)  # (n_i + 1, 2)
     in_front = np.stack([wall.position_m / np.where(np.abs(ends[:, wall.axis]) > 1e-12, ends[:, wall.axis], 1e-12) > 0

@@ -118,3 +118,58 @@ def test_a_wall_the_sensor_missed_in_range_is_found_where_the_floor_readings_end
     before = parse_frame(frame, off, SensorConfig())
     # Beyond the range only: the side wall's far part, where the floor seen in colour ends on it.
     assert all(s0 > 4.5 for w in before.walls.walls if w.far and w.axis == 0 for s0, _ in w.segments_m)
+
+
+def _doorway_room(near_m=4.1, back_m=7.0, door_x_m=(-0.5, 0.4), door_height_m=2.0):
+    """The camera of :func:`_corridor` facing a wall y = ``near_m`` (sides x = -1.6 and 1.6) with a
+    doorway ``door_x_m`` wide and ``door_height_m`` high; through it, the next room: a floor of
+    another colour, its back wall y = ``back_m`` beyond the range, its sides x = -3 and 3.
+    Depth only within 4.5 m, and none from the next room's floor (a dark carpet: none of it is
+    read, so its colour is nowhere among the floor's readings). Returns the frame and the true label per pixel (1 floor, 10: the
+    near wall, 11: the back wall, 12: other walls)."""
+    k, rays_m = _rays()
+    with np.errstate(divide="ignore", invalid="ignore"):
+        floor_t = np.where(rays_m[..., 2] < 0, HEIGHT_M / -rays_m[..., 2], np.inf)
+        near_t = np.where(rays_m[..., 1] > 0, near_m / rays_m[..., 1], np.inf)
+        side_t = np.where(rays_m[..., 0] != 0, np.where(rays_m[..., 0] < 0, -1.6, 1.6) / rays_m[..., 0], np.inf)
+        back_t = np.where(rays_m[..., 1] > 0, back_m / rays_m[..., 1], np.inf)
+        room_side_t = np.where(rays_m[..., 0] != 0, np.where(rays_m[..., 0] < 0, -3.0, 3.0) / rays_m[..., 0], np.inf)
+    x_at_near, z_at_near = near_t * rays_m[..., 0], near_t * rays_m[..., 2] + HEIGHT_M
+    in_door = (x_at_near > door_x_m[0]) & (x_at_near < door_x_m[1]) & (z_at_near < door_height_m)
+    first = np.minimum(np.minimum(floor_t, side_t), near_t)
+    floor_first = floor_t <= np.minimum(side_t, near_t)
+    through = in_door & (near_t < np.minimum(floor_t, side_t))
+    beyond = np.stack([floor_t, back_t, room_side_t])
+    beyond_which = np.argmin(beyond, axis=0)  # 0 floor, 1 back wall, 2 the room's sides
+    depth = np.where(through, np.min(beyond, axis=0), first)
+    truth = np.where(floor_first, 1, np.where(side_t < near_t, 12, 10))
+    truth = np.where(through, np.array([1, 11, 12])[beyond_which], truth)
+    rng = np.random.default_rng(3)
+    rgb = np.where((truth == 1)[..., None], np.array([150, 95, 50], float), np.array([150, 150, 160], float))
+    rgb = np.where(((truth == 1) & through)[..., None], np.array([90, 95, 110], float), rgb)  # the next room's floor
+    rgb = np.where((truth == 11)[..., None], np.array([60, 70, 90], float), rgb)
+    rgb = rgb * (0.85 + 0.15 * rng.random(truth.shape))[..., None]
+    read = np.where((depth <= 4.5) & ~((truth == 1) & through), depth, 0.0).astype(np.float32)
+    return RGBDFrame(np.clip(rgb, 0, 255).astype(np.uint8), read, k), truth
+
+
+def test_the_next_rooms_wall_is_found_through_a_doorway_over_its_own_floor():
+    frame, truth = _doorway_room()
+    parse = parse_frame(frame, ParserConfig(), SensorConfig())
+    far = [w for w in parse.walls.walls if w.far]
+    assert far and min(abs(abs(w.position_m) - 7.0) for w in far) < 0.07 * 7.0
+    openings = parse.far_floor.openings
+    assert openings is not None and np.mean(openings[truth == 11] > 0) > 0.8  # the doorway is seen through
+    assert not (openings > 0)[truth == 10].any() or np.mean((openings > 0)[truth == 10]) < 0.01
+    back = truth == 11
+    labels = parse.layout_labels
+    back_wall = np.bincount(labels[back]).argmax()
+    assert back_wall >= 10 and parse.walls.walls[back_wall - 10].far and np.mean(labels[back] == back_wall) > 0.8
+
+    # Without it the doorway shows the near wall (its floor is no colour the near floor has).
+    config = ParserConfig()
+    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, through_openings=False))
+    before = parse_frame(frame, off, SensorConfig())
+    assert before.far_floor.openings is None
+    assert not any(w.far and abs(abs(w.position_m) - 7.0) < 0.5 for w in before.walls.walls)
+    assert np.mean(before.layout_labels[back] == 10) > 0.8

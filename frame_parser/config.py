@@ -203,6 +203,15 @@ class WallsConfig:
     protrusion_corner: bool = True
     """... and so does an end beside which a room wall stands, reaching back to the wall behind, not
     touching the end but near enough that the corner between is hidden (a cabinet in a corner; ours)."""
+    protrusion_flush_depth_m: float = 0.7
+    """... or, with the wall behind no deeper than this, a room wall meets that end, its seen
+    stretch ending at the plane's depth: a cabinet pushed into a corner (ours; a wall's jog there
+    looks the same, and is mostly deeper; 0 = off), m."""
+    protrusion_flush_gap_m: float = 0.25
+    """... meeting it within this of the end and of the plane's depth, m."""
+    side_face_bins: float = 1.0
+    """A side face of furniture may run this many ``bin_m`` beyond it and the wall behind (its
+    seen stretch ends at its end bins' outer edges; ours, 0 = ``protrusion_gap_m`` only)."""
     bin_m: float = 0.05
     """Histogram bin along a wall for finding its segments, m."""
     segment_end_percentile: float = 0.2

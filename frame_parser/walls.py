@@ -386,12 +386,18 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
                 if config.protrusion_corner:
                     corner0, corner1 = _hidden_corner(near, back, walls, gap, reach0, reach1)
                     side0, side1 = side0 or corner0, side1 or corner1
+                if config.protrusion_flush_depth_m > 0 and step <= config.protrusion_flush_depth_m:
+                    flush0, flush1 = _flush_corner(near, walls, config.protrusion_flush_gap_m)
+                    side0, side1 = side0 or flush0, side1 or flush1
                 left, right = left or (right and (cut0 or side0)), right or (left and (cut1 or side1))
             if not (left and right):
                 continue
             found.add(near.wall_id)
-            for side in walls:  # its side faces: perpendicular, at one of its ends, between it and the wall behind
-                if (_between(side, near, back, gap)
+            # Its side faces: perpendicular, at one of its ends, between it and the wall behind (their
+            # seen stretches run to their end bins' edges, up to a bin beyond their points).
+            side_gap = gap + config.bin_m * config.side_face_bins
+            for side in walls:
+                if (_between(side, near, back, side_gap)
                         and min(abs(side.position_m - n0), abs(side.position_m - n1)) <= gap):
                     found.add(side.wall_id)
             break
@@ -442,6 +448,25 @@ def _hidden_corner(near: Wall, back: Wall, walls: list[Wall], gap: float, reach0
             continue  # does not run from the face's depth back to the wall behind
         first |= gap < n0 - side.position_m <= reach0
         last |= gap < side.position_m - n1 <= reach1
+    return first, last
+
+
+def _flush_corner(near: Wall, walls: list[Wall], gap: float) -> tuple[bool, bool]:
+    """(first, last): a room wall meets that end of ``near`` -- perpendicular, within ``gap`` of the
+    end, its seen stretch ending at ``near``'s depth (within ``gap``) -- as the side wall of a
+    room meets a cabinet pushed into its corner (ours; a wall's jog there looks the same, but a
+    jog reaching the seen ceiling is kept)."""
+    first = last = False
+    n0, n1 = near.segments_m[0][0], near.segments_m[-1][1]
+    sign = np.sign(near.position_m)
+    for side in walls:
+        if side.axis == near.axis or not side.segments_m or side.backdrop:
+            continue
+        s0, s1 = sorted((side.segments_m[0][0] * sign, side.segments_m[-1][1] * sign))
+        if abs(s1 - abs(near.position_m)) > gap:
+            continue  # its seen stretch does not end at the face
+        first |= abs(n0 - side.position_m) <= gap
+        last |= abs(side.position_m - n1) <= gap
     return first, last
 
 

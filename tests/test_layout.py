@@ -417,9 +417,14 @@ def test_tall_furniture_whose_side_face_the_image_border_cuts_is_furniture():
     assert protrusions(one_side, config, at_border={2: (False, True)}) == {0, 2}
     assert protrusions(one_side, dataclasses.replace(config, protrusion_side_border=False),
                        at_border={2: (False, True)}) == set()
-    # A room wall at that end, running toward the camera from the face (a wall's jog), is no side face.
+    # A room wall at that end, running toward the camera from the face, is no side face: a wall's
+    # jog when the step is deeper than a cabinet (0.5 m here: a cabinet pushed into the corner).
     jog = one_side[:2] + [Wall(2, 0, 0.8, ((0.5, 2.5),), False, (), (0.0, 1.9), 3000)] + one_side[3:]
-    assert protrusions(jog, config, at_border={2: (False, True)}) == set()
+    no_flush = dataclasses.replace(config, protrusion_flush_depth_m=0.0)
+    assert protrusions(jog, no_flush, at_border={2: (False, True)}) == set()
+    assert protrusions(jog, config, at_border={2: (False, True)}) == {0}
+    deep_jog = [jog[0], dataclasses.replace(jog[1], position_m=3.5)] + jog[2:]
+    assert protrusions(deep_jog, config, at_border={2: (False, True)}) == set()
     # Nor does a side face help the end the wall behind shows beyond.
     assert protrusions(_cabinet_scene(0.6, back_segments=((1.0, 2.5),)), config, at_border={2: (False, True)}) == set()
 
@@ -488,6 +493,40 @@ def test_tall_furniture_in_a_corner_it_does_not_touch_is_furniture():
     # One that stops short of the wall behind is no room wall reaching back to it.
     short = dataclasses.replace(room_wall, segments_m=((1.0, 2.0),))
     assert protrusions(corner + [short], config) == set()
+
+
+def test_a_cabinet_pushed_into_a_corner_is_furniture_and_a_deep_jog_a_wall():
+    import dataclasses
+
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import Wall, protrusions
+
+    config = WallsConfig()
+    # The cabinet face y = 2.5 from x = 0.2 to 0.8, 0.5 m deep; the wall behind (y = 3) shows left
+    # of it only; the room wall x = 0.85 meets its end, seen up to the face's depth (the rest hidden).
+    scene = _cabinet_scene(0.6, back_segments=((-2.0, 0.1),))[:2] + [_cabinet_scene(0.6)[3]]
+    room_wall = Wall(2, 0, 0.85, ((1.0, 2.45),), False, (), (0.0, 2.4), 3000)
+    assert protrusions(scene + [room_wall], config) == {0}
+    assert protrusions(scene + [room_wall], dataclasses.replace(config, protrusion_flush_depth_m=0.0)) == set()
+    # The same 1 m deep is a wall's jog (a room's corner), and so is one reaching the seen ceiling.
+    deep = [scene[0], dataclasses.replace(scene[1], position_m=3.5), scene[2]]
+    assert protrusions(deep + [room_wall], config) == set()
+    assert protrusions(scene + [room_wall], config, ceiling_height_m=2.0) == set()
+    # A room wall whose seen stretch runs on past the face does not meet it there.
+    assert protrusions(scene + [dataclasses.replace(room_wall, segments_m=((1.0, 3.0),))], config) == set()
+
+
+def test_a_side_face_seen_to_its_bins_edges_goes_with_its_cabinet():
+    import dataclasses
+
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import protrusions
+
+    config = WallsConfig()
+    cabinet = _cabinet_scene(0.6)
+    side = dataclasses.replace(cabinet[2], segments_m=((2.35, 3.05),))  # 5 cm past each of its 0.1 m gaps
+    assert protrusions(cabinet[:2] + [side] + cabinet[3:], config) == {0, 2}
+    assert protrusions(cabinet[:2] + [side] + cabinet[3:], dataclasses.replace(config, side_face_bins=0.0)) == {0}
 
 
 def test_which_end_of_a_wall_the_image_border_cuts():

@@ -165,6 +165,9 @@ class WallsConfig:
     its pixels span the image from top to bottom (a wall the camera stands close to; ours)."""
     min_top_m: float = 1.2
     """A wall's points reach at least this high above the floor, m."""
+    side_cut_top_m: float = 0.9
+    """... unless its topmost pixels lie at the image's side and reach this high: the image's
+    side bounds it (ours; 0 = off), m."""
     min_width_m: float = 0.06
     """Horizontal extent of a wall's points, m (door jambs, 10-20 cm deep, are walls too; seen
     at a slant and at the image's edge, less of them shows)."""

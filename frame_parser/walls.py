@@ -183,6 +183,11 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             unseen = unseen_near_top(mask, depth_m, intrinsics, rotation, axis, position, near_m)
             if unseen is not None:
                 z1, spans = max(z1, height + unseen[0]), spans or unseen[1]
+        if (config.side_cut_top_m > 0 and z1 >= config.side_cut_top_m and (z1 < config.min_top_m or not spans)
+                and top_at_side(mask)):
+            # The image's side, not the wall, bounds its top (ours); its bottom too when the image's
+            # bottom cuts it.
+            z1, spans = max(z1, config.min_top_m), spans or bool(mask[-3:].any())
         if z1 < config.min_top_m or (z1 - z0 < config.min_height_m and not spans):
             continue
         if free_top_fraction(mask, depth_m, points_at, rotation, axis, position, config) > config.max_free_top_fraction:
@@ -624,6 +629,17 @@ def unseen_near_top(mask: np.ndarray, depth_m: np.ndarray, intrinsics: CameraInt
         return None
     bottom = mask[-border_px:, columns].any(axis=0)
     return float(heights[1][qualifies].max()), bool((qualifies & bottom).any())
+
+
+def top_at_side(mask: np.ndarray, border_px: int = 3) -> bool:
+    """The plane's topmost pixels lie at the image's left or right side: the side border, not
+    the plane's top edge, bounds it there (a wall's end beside the camera, seen up to the
+    image's side; ours)."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if not len(rows):
+        return False
+    top = mask[rows[0]]
+    return bool(top[:border_px].any() or top[-border_px:].any())
 
 
 def spans_image_height(mask: np.ndarray, border_px: int = 3) -> bool:

@@ -529,6 +529,22 @@ def test_a_side_face_seen_to_its_bins_edges_goes_with_its_cabinet():
     assert protrusions(cabinet[:2] + [side] + cabinet[3:], dataclasses.replace(config, side_face_bins=0.0)) == {0}
 
 
+def test_a_wall_end_beside_the_camera_is_bounded_by_the_image_not_its_top():
+    from frame_parser.walls import top_at_side
+
+    mask = np.zeros((48, 64), bool)
+    for row in range(20, 48):  # a wedge: a wall's end seen from the image's right side down to its bottom
+        mask[row, 64 - (row - 18) // 2:] = True
+    assert top_at_side(mask)
+    assert top_at_side(mask[:, ::-1])  # at the left side too
+    shifted = np.zeros_like(mask)
+    shifted[:, :50] = mask[:, 14:]  # its top away from the sides: the top edge is seen
+    assert not top_at_side(shifted)
+    desk = np.zeros((48, 64), bool)
+    desk[30:40, 20:50] = True
+    assert not top_at_side(desk) and not top_at_side(np.zeros((48, 64), bool))
+
+
 def test_which_end_of_a_wall_the_image_border_cuts():
     from frame_parser.walls import ends_at_image_border
 

@@ -206,6 +206,9 @@ class WallsConfig:
     protrusion_corner: bool = True
     """... and so does an end beside which a room wall stands, reaching back to the wall behind, not
     touching the end but near enough that the corner between is hidden (a cabinet in a corner; ours)."""
+    protrusion_corner_past_face: bool = True
+    """... where that room wall is seen past the plane's depth at least, the rest of it hidden
+    behind the plane (ours; false: seen back to the wall behind)."""
     protrusion_flush_depth_m: float = 0.7
     """... or, with the wall behind no deeper than this, a room wall meets that end, its seen
     stretch ending at the plane's depth: a cabinet pushed into a corner (ours; a wall's jog there

@@ -389,7 +389,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
                 side0, side1 = (_side_cut(near, back, walls, at_border, gap) if config.protrusion_side_border
                                 else (False, False))
                 if config.protrusion_corner:
-                    corner0, corner1 = _hidden_corner(near, back, walls, gap, reach0, reach1)
+                    corner0, corner1 = _hidden_corner(near, back, walls, gap, reach0, reach1,
+                                                      config.protrusion_corner_past_face)
                     side0, side1 = side0 or corner0, side1 or corner1
                 if config.protrusion_flush_depth_m > 0 and step <= config.protrusion_flush_depth_m:
                     flush0, flush1 = _flush_corner(near, walls, config.protrusion_flush_gap_m)
@@ -435,8 +436,8 @@ def _side_cut(near: Wall, back: Wall, walls: list[Wall], at_border: dict[int, tu
     return first, last
 
 
-def _hidden_corner(near: Wall, back: Wall, walls: list[Wall], gap: float, reach0: float, reach1: float
-                   ) -> tuple[bool, bool]:
+def _hidden_corner(near: Wall, back: Wall, walls: list[Wall], gap: float, reach0: float, reach1: float,
+                   past_face: bool = False) -> tuple[bool, bool]:
     """(first, last): a room wall stands just beyond that end of ``near`` -- perpendicular, reaching
     from ``near``'s depth back to the wall ``back`` behind, farther than ``gap`` from the end but
     within what ``near`` hides of ``back`` there (``reach0`` / ``reach1``) -- so the stretch of
@@ -449,8 +450,11 @@ def _hidden_corner(near: Wall, back: Wall, walls: list[Wall], gap: float, reach0
         if side.axis == near.axis or not side.segments_m:
             continue
         s0, s1 = sorted((side.segments_m[0][0] * sign, side.segments_m[-1][1] * sign))
-        if s0 > abs(near.position_m) + gap or s1 < abs(back.position_m) - gap:
-            continue  # does not run from the face's depth back to the wall behind
+        # It must run from the face's depth back to the wall behind -- or, with ``past_face``, on
+        # past the face's depth at least (the rest hidden behind the face itself).
+        reach = abs(near.position_m) + gap if past_face else abs(back.position_m) - gap
+        if s0 > abs(near.position_m) + gap or s1 < reach:
+            continue
         first |= gap < n0 - side.position_m <= reach0
         last |= gap < side.position_m - n1 <= reach1
     return first, last

@@ -490,9 +490,13 @@ def test_tall_furniture_in_a_corner_it_does_not_touch_is_furniture():
     # A room wall so far beyond the end that the wall behind would show between: no evidence.
     far_off = dataclasses.replace(room_wall, position_m=2.0)
     assert protrusions(corner + [far_off], config) == set()
-    # One that stops short of the wall behind is no room wall reaching back to it.
+    # One that stops short of the face's depth is no room wall reaching back to it ...
     short = dataclasses.replace(room_wall, segments_m=((1.0, 2.0),))
     assert protrusions(corner + [short], config) == set()
+    # ... but one seen past the face's depth is, the rest of it hidden behind the cabinet.
+    hidden = dataclasses.replace(room_wall, segments_m=((1.0, 2.8),))
+    assert protrusions(corner + [hidden], config) == {0, 2}
+    assert protrusions(corner + [hidden], dataclasses.replace(config, protrusion_corner_past_face=False)) == set()
 
 
 def test_a_cabinet_pushed_into_a_corner_is_furniture_and_a_deep_jog_a_wall():

@@ -162,11 +162,16 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         else:
             groups.append([piece])
 
+    origin: list[int] = []  # per wall: the group it came from (split apart along it: ``split_gap_m``)
+    if config.split_gap_m > 0:
+        groups, group_of = _split_along(groups, config.split_gap_m)
+    else:
+        group_of = list(range(len(groups)))
     walls = []
     at_border: dict[int, tuple[bool, bool]] = {}  # wall index -> its (first, last) end is cut by the image's side
     at_bottom: set[int] = set()  # wall indices the image's bottom border cuts
     runs: list[tuple[np.ndarray, np.ndarray]] = []  # per wall: its points' positions along it, all and low
-    for group in groups:
+    for group, group_id in zip(groups, group_of):
         axis = group[0][0]
         coords = np.concatenate([p[4] for p in group])
         z0, z1 = np.percentile(coords[:, 2] + height, [2, 98])
@@ -209,12 +214,16 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
                           (float(z0), float(z1)), int(sum(len(p[3]) for p in group)),
                           wall_segments(run[low], config, weight=step)))
         runs.append((run, run[low]))
+        origin.append(group_id)
     kept = list(range(len(walls)))
     if config.protrusion_width_m[1] > 0:
         furniture = protrusions(walls, config, frame.ceiling_height_m, at_border, at_bottom)
         if furniture:
             walls, labels = _without(walls, labels, furniture)
             kept = [k for k in kept if k not in furniture]
+    if config.split_gap_m > 0:  # what the furniture rule kept of one group is one wall again
+        walls, labels, runs = _rejoin(walls, labels, [runs[k] for k in kept], [origin[k] for k in kept])
+        kept = list(range(len(walls)))
     if config.segment_end_percentile >= 0:
         q = config.segment_end_percentile
         walls = [dataclasses.replace(wall, segments_m=ends_at_points(wall.segments_m, runs[k][0], q),
@@ -477,6 +486,63 @@ def _flush_corner(near: Wall, walls: list[Wall], gap: float) -> tuple[bool, bool
         first |= abs(n0 - side.position_m) <= gap
         last |= abs(side.position_m - n1) <= gap
     return first, last
+
+
+def _split_along(groups: list[list], gap_m: float) -> tuple[list[list], list[int]]:
+    """Each group of aligned planes split where its planes' extents along it leave a gap wider
+    than ``gap_m``: a cabinet's face and a desk's front 3 m apart on one line are two things for
+    the furniture rule (ours). Returns the pieces and, per piece, its group's index."""
+    out, group_of = [], []
+    for g, group in enumerate(groups):
+        axis = group[0][0]
+        spans = []
+        for piece in group:
+            along = piece[4][:, 1 - axis]
+            lo, hi = np.percentile(along, [1, 99]) if len(along) else (0.0, 0.0)
+            spans.append((float(lo), float(hi), piece))
+        spans.sort(key=lambda span: span[0])
+        clusters = [[spans[0]]]
+        for span in spans[1:]:
+            if span[0] - max(c[1] for c in clusters[-1]) > gap_m:
+                clusters.append([span])
+            else:
+                clusters[-1].append(span)
+        for cluster in clusters:
+            # The group's largest plane leads (its position stands for a one-plane wall).
+            out.append(sorted((c[2] for c in cluster), key=lambda piece: -len(piece[4])))
+            group_of.append(g)
+    return out, group_of
+
+
+def _rejoin(walls: list[Wall], labels: np.ndarray, runs: list[tuple[np.ndarray, np.ndarray]], origin: list[int]
+            ) -> tuple[list[Wall], np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+    """Walls of one group (``origin``) merged back into one: segments, planes, heights and points
+    pooled, position weighted by points; renumbered, with their pixel labels and runs to match."""
+    order: dict[int, list[int]] = {}
+    for i, g in enumerate(origin):
+        order.setdefault(g, []).append(i)
+    merged, merged_runs = [], []
+    lookup = np.full(len(walls) + 1, -1, np.int32)  # the last entry maps -1 to -1
+    for members in sorted(order.values()):
+        index = len(merged)
+        lookup[members] = index
+        if len(members) == 1:
+            merged.append(dataclasses.replace(walls[members[0]], wall_id=index))
+            merged_runs.append(runs[members[0]])
+            continue
+        parts = [walls[i] for i in members]
+        weights = np.array([max(w.points, 1) for w in parts], float)
+        merged.append(dataclasses.replace(
+            parts[0], wall_id=index,
+            position_m=float(np.average([w.position_m for w in parts], weights=weights)),
+            segments_m=tuple(sorted(s for w in parts for s in w.segments_m)),
+            low_segments_m=tuple(sorted(s for w in parts for s in w.low_segments_m)),
+            planes=tuple(sorted(p for w in parts for p in w.planes)),
+            z_range_m=(min(w.z_range_m[0] for w in parts), max(w.z_range_m[1] for w in parts)),
+            points=int(sum(w.points for w in parts))))
+        merged_runs.append((np.concatenate([runs[i][0] for i in members]),
+                            np.concatenate([runs[i][1] for i in members])))
+    return merged, lookup[labels], merged_runs
 
 
 def _without(walls: list[Wall], labels: np.ndarray, dropped: set[int]) -> tuple[list[Wall], np.ndarray]:

@@ -549,6 +549,28 @@ def test_a_wall_end_beside_the_camera_is_bounded_by_the_image_not_its_top():
     assert not top_at_side(desk) and not top_at_side(np.zeros((48, 64), bool))
 
 
+def test_planes_far_apart_on_one_line_meet_the_furniture_rule_apart_and_are_one_wall_after():
+    from frame_parser.walls import Wall, _rejoin, _split_along
+
+    def piece(plane, lo, hi, n=50):  # (axis, position, plane, pixels, coords): a plane x = -2.5 along y
+        coords = np.stack([np.full(n, -2.5), np.linspace(lo, hi, n), np.linspace(-1.4, 0.4, n)], 1)
+        return (0, -2.5, plane, np.arange(n) + 100 * plane, coords)
+
+    desk, cabinet, panel = piece(0, -1.05, -0.65), piece(1, 1.6, 2.15, 80), piece(2, 2.3, 2.6)
+    groups, group_of = _split_along([[cabinet, desk, panel]], 1.0)
+    assert [[p[2] for p in g] for g in groups] == [[0], [1, 2]] and group_of == [0, 0]  # largest plane leads
+    # Two kept pieces of one group are one wall again: segments, planes and points pooled.
+    walls = [Wall(0, 0, -2.5, ((-1.05, -0.65),), False, (0,), (0.0, 1.3), 50),
+             Wall(1, 0, -2.52, ((1.6, 2.6),), False, (1, 2), (0.0, 1.8), 150)]
+    labels = np.array([[0, 1, -1]])
+    runs = [(np.array([-1.0]), np.array([])), (np.array([2.0, 2.5]), np.array([2.0]))]
+    merged, merged_labels, merged_runs = _rejoin(walls, labels, runs, [0, 0])
+    (wall,) = merged
+    assert wall.segments_m == ((-1.05, -0.65), (1.6, 2.6)) and wall.planes == (0, 1, 2) and wall.points == 200
+    assert wall.position_m == pytest.approx(-2.515) and wall.z_range_m == (0.0, 1.8)
+    assert merged_labels.tolist() == [[0, 0, -1]] and len(merged_runs[0][0]) == 3
+
+
 def test_which_end_of_a_wall_the_image_border_cuts():
     from frame_parser.walls import ends_at_image_border
 

@@ -213,6 +213,9 @@ class WallsConfig:
     protrusion_corner_past_face: bool = True
     """... where that room wall is seen past the plane's depth at least, the rest of it hidden
     behind the plane (ours; false: seen back to the wall behind)."""
+    protrusion_corner_at_points: bool = True
+    """... the plane's ends, for these two corner tests, where its points end
+    (``segment_end_percentile``), not its segments' bins, up to a bin or more beyond (ours)."""
     protrusion_flush_depth_m: float = 0.7
     """... or, with the wall behind no deeper than this, a room wall meets that end, its seen
     stretch ending at the plane's depth: a cabinet pushed into a corner (ours; a wall's jog there

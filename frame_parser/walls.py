@@ -217,7 +217,12 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         origin.append(group_id)
     kept = list(range(len(walls)))
     if config.protrusion_width_m[1] > 0:
-        furniture = protrusions(walls, config, frame.ceiling_height_m, at_border, at_bottom)
+        point_ends = None
+        if config.protrusion_corner_at_points and config.segment_end_percentile >= 0:
+            q = config.segment_end_percentile
+            point_ends = {k: tuple(float(v) for v in np.percentile(runs[k][0], [q, 100 - q]))
+                          for k in range(len(walls))}
+        furniture = protrusions(walls, config, frame.ceiling_height_m, at_border, at_bottom, point_ends)
         if furniture:
             walls, labels = _without(walls, labels, furniture)
             kept = [k for k in kept if k not in furniture]
@@ -339,7 +344,8 @@ def ends_at_image_border(mask: np.ndarray, segments: tuple[tuple[float, float], 
 
 
 def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float | None = None,
-                at_border: dict[int, tuple[bool, bool]] | None = None, at_bottom: set[int] = frozenset()) -> set[int]:
+                at_border: dict[int, tuple[bool, bool]] | None = None, at_bottom: set[int] = frozenset(),
+                point_ends: dict[int, tuple[float, float]] | None = None) -> set[int]:
     """Walls that are furniture standing in front of a wall seen on both sides of it (ours).
 
     A narrow plane (its observed extent within ``protrusion_width_m``)
@@ -355,6 +361,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
     ``protrusion_bottom_cut``): tall furniture at the edge of the view stands
     on the floor, while a wall close by shows a band of itself and a soffit
     hangs from above.
+    ``point_ends`` (wall index -> first, last): where each wall's points end, for the corner
+    tests (its segments end at their bins' edges, up to a bin or more beyond).
     The wall behind must show beyond one end at least. The perpendicular walls that join
     its ends to the wall behind -- its side faces -- go with it. A plane that
     reaches the seen ceiling is kept (a chimney breast, a column). Paper
@@ -399,10 +407,12 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
                                 else (False, False))
                 if config.protrusion_corner:
                     corner0, corner1 = _hidden_corner(near, back, walls, gap, reach0, reach1,
-                                                      config.protrusion_corner_past_face)
+                                                      config.protrusion_corner_past_face,
+                                                      (point_ends or {}).get(near.wall_id))
                     side0, side1 = side0 or corner0, side1 or corner1
                 if config.protrusion_flush_depth_m > 0 and step <= config.protrusion_flush_depth_m:
-                    flush0, flush1 = _flush_corner(near, walls, config.protrusion_flush_gap_m)
+                    flush0, flush1 = _flush_corner(near, walls, config.protrusion_flush_gap_m,
+                                                   (point_ends or {}).get(near.wall_id))
                     side0, side1 = side0 or flush0, side1 or flush1
                 left, right = left or (right and (cut0 or side0)), right or (left and (cut1 or side1))
             if not (left and right):
@@ -446,14 +456,16 @@ def _side_cut(near: Wall, back: Wall, walls: list[Wall], at_border: dict[int, tu
 
 
 def _hidden_corner(near: Wall, back: Wall, walls: list[Wall], gap: float, reach0: float, reach1: float,
-                   past_face: bool = False) -> tuple[bool, bool]:
+                   past_face: bool = False, ends: tuple[float, float] | None = None) -> tuple[bool, bool]:
     """(first, last): a room wall stands just beyond that end of ``near`` -- perpendicular, reaching
     from ``near``'s depth back to the wall ``back`` behind, farther than ``gap`` from the end but
     within what ``near`` hides of ``back`` there (``reach0`` / ``reach1``) -- so the stretch of
     ``back`` beyond that end lies in a corner the camera cannot see into (a cabinet in a corner).
-    One touching the end (within ``gap``) is not: a wall's jog meets the wall beside it."""
+    One touching the end (within ``gap``) is not: a wall's jog meets the wall beside it.
+    ``ends``: ``near``'s ends where its points end, not its segments' bins (ours; None: its
+    segments')."""
     first = last = False
-    n0, n1 = near.segments_m[0][0], near.segments_m[-1][1]
+    n0, n1 = ends if ends is not None else (near.segments_m[0][0], near.segments_m[-1][1])
     sign = np.sign(near.position_m)
     for side in walls:
         if side.axis == near.axis or not side.segments_m:
@@ -469,13 +481,14 @@ def _hidden_corner(near: Wall, back: Wall, walls: list[Wall], gap: float, reach0
     return first, last
 
 
-def _flush_corner(near: Wall, walls: list[Wall], gap: float) -> tuple[bool, bool]:
+def _flush_corner(near: Wall, walls: list[Wall], gap: float, ends: tuple[float, float] | None = None
+                  ) -> tuple[bool, bool]:
     """(first, last): a room wall meets that end of ``near`` -- perpendicular, within ``gap`` of the
     end, its seen stretch ending at ``near``'s depth (within ``gap``) -- as the side wall of a
     room meets a cabinet pushed into its corner (ours; a wall's jog there looks the same, but a
-    jog reaching the seen ceiling is kept)."""
+    jog reaching the seen ceiling is kept). ``ends``: as :func:`_hidden_corner`'s."""
     first = last = False
-    n0, n1 = near.segments_m[0][0], near.segments_m[-1][1]
+    n0, n1 = ends if ends is not None else (near.segments_m[0][0], near.segments_m[-1][1])
     sign = np.sign(near.position_m)
     for side in walls:
         if side.axis == near.axis or not side.segments_m or side.backdrop:

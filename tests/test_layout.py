@@ -497,6 +497,10 @@ def test_tall_furniture_in_a_corner_it_does_not_touch_is_furniture():
     hidden = dataclasses.replace(room_wall, segments_m=((1.0, 2.8),))
     assert protrusions(corner + [hidden], config) == {0, 2}
     assert protrusions(corner + [hidden], dataclasses.replace(config, protrusion_corner_past_face=False)) == set()
+    # Its bins reach 0.8 but its points end at 0.65: a room wall at 0.85 is 0.2 m beyond, a corner.
+    beside = dataclasses.replace(room_wall, position_m=0.85)
+    assert protrusions(corner + [beside], config) == set()  # by its bins: touching, a jog
+    assert protrusions(corner + [beside], config, point_ends={0: (0.25, 0.65)}) == {0, 2}
 
 
 def test_a_cabinet_pushed_into_a_corner_is_furniture_and_a_deep_jog_a_wall():

@@ -173,7 +173,7 @@ class WallsConfig:
     at a slant and at the image's edge, less of them shows)."""
     merge_offset_m: float = 0.06
     """Aligned planes of one axis and side closer than this are one wall, m."""
-    split_gap_m: float = 1.0
+    split_gap_m: float = 0.25
     """For the furniture rule, a wall's planes leaving a gap wider than this along it are separate
     things (a cabinet's face and a desk's front on one line), joined again after it (ours; 0 =
     off), m."""

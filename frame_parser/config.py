@@ -220,6 +220,9 @@ class WallsConfig:
     """... or, with the wall behind no deeper than this, a room wall meets that end, its seen
     stretch ending at the plane's depth: a cabinet pushed into a corner (ours; a wall's jog there
     looks the same, and is mostly deeper; 0 = off), m."""
+    protrusion_flush_colour: float = 30.0
+    """... unless its colour (CIELAB mean, 8-bit units) lies within this of the wall behind's: the
+    same paint, a jog of that wall (ours; 0 = no colour test)."""
     protrusion_flush_gap_m: float = 0.25
     """... meeting it within this of the end and of the plane's depth, m."""
     side_face_bins: float = 1.0

@@ -110,7 +110,7 @@ def parse_frame(frame: RGBDFrame, config: ParserConfig | None = None, sensor: Se
     labels, depth = np.zeros((h, w), np.uint16), np.zeros((h, w), np.float32)
     if manhattan.found:
         walls = find_walls(frame.depth_m, frame.intrinsics, planes, manhattan, config.walls,
-                           near_m=sensor.min_range_m, far_m=sensor.max_range_m - sensor.dropout_ramp_m)
+                           near_m=sensor.min_range_m, far_m=sensor.max_range_m - sensor.dropout_ramp_m, rgb=frame.rgb)
         lap("walls")
         far = find_far_floor(frame.rgb, frame.depth_m, frame.intrinsics, planes, manhattan, walls, config.far_floor,
                              sensor.max_range_m, (sensor.min_range_m, sensor.max_range_m - sensor.dropout_ramp_m),

@@ -27,6 +27,7 @@ import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import cv2
 import numba
 import numpy as np
 
@@ -115,7 +116,7 @@ class WallSet:
 
 def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet, frame: ManhattanFrame,
                config: WallsConfig, points_c: np.ndarray | None = None, near_m: float = 0.0,
-               far_m: float = 0.0) -> WallSet:
+               far_m: float = 0.0, rgb: np.ndarray | None = None) -> WallSet:
     """Walls and their segments (Sec. II-D), plus the backdrop (Sec. II-C).
 
     ``points_c`` (H, W, 3), the back-projected depth: points are gathered from it if
@@ -123,6 +124,8 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     ``near_m``: the sensor's nearest reading (depth), m; 0 turns ``config.unseen_near`` off.
     ``far_m``: the farthest depth it reads reliably, m; with ``near_m`` it decides where a band
     without readings is a blind wall (``config.blind_border_px``; 0 turns that off).
+    ``rgb`` (H, W, 3) uint8: the colour image, for the furniture rule's colour test
+    (``config.protrusion_flush_colour``); None turns that test off.
     """
     h, w = depth_m.shape
     labels = np.full((h, w), -1, np.int32)
@@ -222,7 +225,15 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             q = config.segment_end_percentile
             point_ends = {k: tuple(float(v) for v in np.percentile(runs[k][0], [q, 100 - q]))
                           for k in range(len(walls))}
-        furniture = protrusions(walls, config, frame.ceiling_height_m, at_border, at_bottom, point_ends)
+        colours = None
+        if rgb is not None and config.protrusion_flush_colour > 0:
+            lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB).reshape(-1, 3).astype(np.float64)
+            flat = labels.ravel()
+            has = flat >= 0
+            count = np.maximum(np.bincount(flat[has], minlength=len(walls)), 1)
+            colours = {k: np.array([np.bincount(flat[has], lab[has, c], len(walls))[k] / count[k] for c in range(3)])
+                       for k in range(len(walls))}
+        furniture = protrusions(walls, config, frame.ceiling_height_m, at_border, at_bottom, point_ends, colours)
         if furniture:
             walls, labels = _without(walls, labels, furniture)
             kept = [k for k in kept if k not in furniture]
@@ -345,7 +356,8 @@ def ends_at_image_border(mask: np.ndarray, segments: tuple[tuple[float, float], 
 
 def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float | None = None,
                 at_border: dict[int, tuple[bool, bool]] | None = None, at_bottom: set[int] = frozenset(),
-                point_ends: dict[int, tuple[float, float]] | None = None) -> set[int]:
+                point_ends: dict[int, tuple[float, float]] | None = None,
+                colours: dict[int, np.ndarray] | None = None) -> set[int]:
     """Walls that are furniture standing in front of a wall seen on both sides of it (ours).
 
     A narrow plane (its observed extent within ``protrusion_width_m``)
@@ -410,7 +422,11 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
                                                       config.protrusion_corner_past_face,
                                                       (point_ends or {}).get(near.wall_id))
                     side0, side1 = side0 or corner0, side1 or corner1
-                if config.protrusion_flush_depth_m > 0 and step <= config.protrusion_flush_depth_m:
+                # A face painted like the wall behind it is a jog of that wall, however shallow.
+                painted = (colours is not None and near.wall_id in colours and back.wall_id in colours
+                           and np.linalg.norm(colours[near.wall_id] - colours[back.wall_id])
+                           < config.protrusion_flush_colour)
+                if config.protrusion_flush_depth_m > 0 and step <= config.protrusion_flush_depth_m and not painted:
                     flush0, flush1 = _flush_corner(near, walls, config.protrusion_flush_gap_m,
                                                    (point_ends or {}).get(near.wall_id))
                     side0, side1 = side0 or flush0, side1 or flush1

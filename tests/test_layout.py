@@ -522,6 +522,10 @@ def test_a_cabinet_pushed_into_a_corner_is_furniture_and_a_deep_jog_a_wall():
     assert protrusions(scene + [room_wall], config, ceiling_height_m=2.0) == set()
     # A room wall whose seen stretch runs on past the face does not meet it there.
     assert protrusions(scene + [dataclasses.replace(room_wall, segments_m=((1.0, 3.0),))], config) == set()
+    # Painted like the wall behind it, the face is that wall's jog; a grey cabinet before a white wall is not.
+    white, grey = np.array([230.0, 128.0, 128.0]), np.array([150.0, 128.0, 131.0])
+    assert protrusions(scene + [room_wall], config, colours={0: white + 5.0, 1: white, 2: white, 3: white}) == set()
+    assert protrusions(scene + [room_wall], config, colours={0: grey, 1: white, 2: white, 3: white}) == {0}
 
 
 def test_a_side_face_seen_to_its_bins_edges_goes_with_its_cabinet():

@@ -226,13 +226,13 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             point_ends = {k: tuple(float(v) for v in np.percentile(runs[k][0], [q, 100 - q]))
                           for k in range(len(walls))}
         colours = None
-        if rgb is not None and config.protrusion_flush_colour > 0:
-            lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB).reshape(-1, 3).astype(np.float64)
-            flat = labels.ravel()
+        if rgb is not None and config.protrusion_flush_colour > 0:  # each wall's mean colour, every 4th pixel
+            lab = cv2.cvtColor(np.ascontiguousarray(rgb[::4, ::4]), cv2.COLOR_RGB2LAB).reshape(-1, 3)
+            flat = labels[::4, ::4].ravel()
             has = flat >= 0
             count = np.maximum(np.bincount(flat[has], minlength=len(walls)), 1)
-            colours = {k: np.array([np.bincount(flat[has], lab[has, c], len(walls))[k] / count[k] for c in range(3)])
-                       for k in range(len(walls))}
+            sums = np.stack([np.bincount(flat[has], lab[has, c].astype(np.float64), len(walls)) for c in range(3)], 1)
+            colours = dict(enumerate(sums / count[:, None]))
         furniture = protrusions(walls, config, frame.ceiling_height_m, at_border, at_bottom, point_ends, colours)
         if furniture:
             walls, labels = _without(walls, labels, furniture)

@@ -167,12 +167,9 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     if not len(columns):
         return nothing
     # The boundary point: where the run's top pixel's ray meets the floor, beyond the sensor's range.
-    x_n = (columns - intrinsics.cx) / intrinsics.fx
-    y_n = (stop_rows + 0.5 - intrinsics.cy) / intrinsics.fy
-    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=1) @ frame.camera_from_manhattan
-    down = rays_m[:, 2] < -1e-6
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(down, frame.camera_height_m / -rays_m[:, 2], np.inf)
+    rays_m = _rays_m(columns, stop_rows + 0.5, intrinsics, frame)
+    t = _floor_depth(rays_m, frame)
+    down = np.isfinite(t)
     beyond = down & (t > far_m * (1.0 + config.beyond_rel)) & (t < config.max_depth_m) & (length >= config.min_run_px)
     unread = np.zeros_like(beyond)
     if config.unread_walls and reliable_m is not None:
@@ -224,25 +221,18 @@ def _run_ends(free: np.ndarray, read: np.ndarray, top: np.ndarray, config: FarFl
     return columns[ends], stop_rows[ends], length[columns[ends]], last_blocked
 
 
-def _floor_points_m(columns: np.ndarray, rows: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame
-                    ) -> np.ndarray:
-    """(N, 2) where the rays through the pixels' lower edges meet the floor, x, y in the Manhattan
-    frame, m (NaN where a ray does not point down)."""
+def _rays_m(columns: np.ndarray, rows: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame
+            ) -> np.ndarray:
+    """(N, 3) the rays through image points (column, row: fractional rows allowed), Manhattan
+    frame, scaled to unit depth (camera z)."""
     x_n = (columns - intrinsics.cx) / intrinsics.fx
-    y_n = (rows + 0.5 - intrinsics.cy) / intrinsics.fy
-    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=1) @ frame.camera_from_manhattan
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(rays_m[:, 2] < -1e-6, frame.camera_height_m / -rays_m[:, 2], np.nan)
-    return rays_m[:, :2] * t[:, None]
+    y_n = (rows - intrinsics.cy) / intrinsics.fy
+    return np.stack([x_n, y_n, np.ones_like(x_n)], axis=1) @ frame.camera_from_manhattan
 
 
-def _floor_depth(columns: np.ndarray, rows: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame
-                 ) -> np.ndarray:
-    """(N,) the depth (camera z) at which the rays through the pixels' centres meet the floor, m
+def _floor_depth(rays_m: np.ndarray, frame: ManhattanFrame) -> np.ndarray:
+    """(N,) the depth (camera z) at which rays of unit depth (:func:`_rays_m`) meet the floor, m
     (inf where a ray does not point down)."""
-    x_n = (columns - intrinsics.cx) / intrinsics.fx
-    y_n = (rows + 0.5 - intrinsics.cy) / intrinsics.fy
-    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=1) @ frame.camera_from_manhattan
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(rays_m[:, 2] < -1e-6, frame.camera_height_m / -rays_m[:, 2], np.inf)
 
@@ -283,11 +273,12 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
     band_rows = floor_end[candidates][None, :] - 1 - np.arange(config.opening_band_px)[:, None]
     open_band = (~read[band_rows, candidates[None, :]]).mean(axis=0) >= 1.0 - config.end_floor_share
     candidates = candidates[open_band]
-    points_m = _floor_points_m(candidates, floor_end[candidates], intrinsics, frame)
-    # The chance the sensor reads the wall there (its depth against the dropout ramp), per column.
-    x_n = (candidates - intrinsics.cx) / intrinsics.fx
-    y_n = (floor_end[candidates] - 0.5 - intrinsics.cy) / intrinsics.fy
-    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], axis=1) @ frame.camera_from_manhattan  # depth 1 per unit
+    # Where the floor ends (x, y on it; NaN where the ray does not point down) ...
+    end_rays_m = _rays_m(candidates, floor_end[candidates] + 0.5, intrinsics, frame)
+    end_t = _floor_depth(end_rays_m, frame)
+    points_m = end_rays_m[:, :2] * np.where(np.isfinite(end_t), end_t, np.nan)[:, None]
+    # ... and the chance the sensor reads the wall there (its depth against the dropout ramp).
+    rays_m = _rays_m(candidates, floor_end[candidates] - 0.5, intrinsics, frame)
     read_chance = np.zeros(len(candidates))
     for wall in observed:
         a, p = wall.axis, wall.position_m
@@ -341,7 +332,7 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
                 break
         new_columns.append(cols)
         new_stops.append(stops)
-        ends_depth = _floor_depth(piece, floor_end[piece], intrinsics, frame)
+        ends_depth = _floor_depth(_rays_m(piece, floor_end[piece] + 0.5, intrinsics, frame), frame)
         for column, end_depth in zip(piece, ends_depth):  # up from the floor's end to the lintel (or the top)
             above = read[:floor_end[column], column].astype(np.int32)
             solid = np.flatnonzero(np.convolve(above, np.ones(config.end_rows, np.int32), "valid") == config.end_rows)

@@ -204,9 +204,9 @@ def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndar
     else:
         # Nearer than wall j's predicted disparity (plus the band): an occluder, another wall or
         # clutter; no reading: missing.
+        seen = np.zeros((0, 0)) if measurable is None else np.asarray(measurable, np.float64)
         penalty = _occlusion_penalties(np.ascontiguousarray(t), np.ascontiguousarray(observed_disparity),
-                                       np.ascontiguousarray(best, np.int32).ravel(),
-                                       np.zeros((0, 0)) if measurable is None else measurable.astype(np.float64), band,
+                                       np.ascontiguousarray(best, np.int32).ravel(), seen, band,
                                        config.front_weight, config.wall_front_weight,
                                        config.missing_in_range_weight, config.missing_weight)
     on_wall = np.flatnonzero((best >= 0) & (best < n_w))
@@ -395,7 +395,8 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
         seeing = np.array([not wall.blind for wall in walls.walls])
         for _, (a0, a1) in blind:
             in_band = (theta > a0) & (theta < a1)
-            measurable[:, in_band] = np.maximum(measurable[:, in_band], seeing[:, None] & (t[:, in_band] >= sensor.min_range_m))
+            near_enough = seeing[:, None] & (t[:, in_band] >= sensor.min_range_m)
+            measurable[:, in_band] = np.maximum(measurable[:, in_band], near_enough)
     penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config, measurable)
     if far_floor is not None and config.cost == "occlusion":
         beyond = np.flatnonzero(far_floor.mask[::stride, ::stride].ravel())

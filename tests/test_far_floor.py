@@ -125,8 +125,8 @@ def _doorway_room(near_m=4.1, back_m=7.0, door_x_m=(-0.5, 0.4), door_height_m=2.
     doorway ``door_x_m`` wide and ``door_height_m`` high; through it, the next room: a floor of
     another colour, its back wall y = ``back_m`` beyond the range, its sides x = -3 and 3.
     Depth only within 4.5 m, and none from the next room's floor (a dark carpet: none of it is
-    read, so its colour is nowhere among the floor's readings). Returns the frame and the true label per pixel (1 floor, 10: the
-    near wall, 11: the back wall, 12: other walls)."""
+    read, so its colour is nowhere among the floor's readings). Returns the frame and the true
+    label per pixel (1 floor, 10: the near wall, 11: the back wall, 12: other walls)."""
     k, rays_m = _rays()
     with np.errstate(divide="ignore", invalid="ignore"):
         floor_t = np.where(rays_m[..., 2] < 0, HEIGHT_M / -rays_m[..., 2], np.inf)

@@ -328,6 +328,21 @@ class FarFloorConfig:
     """The colour model is rebuilt this many times from the run it gave (the floor's shading)."""
     opening_gap_px: int = 3
     """Doorway columns this far apart are one opening (one colour model), px."""
+    face_to_read: bool = True
+    """What stands on a boundary point beyond the range is seen, unread, from it up to the
+    column's next reading (a lintel) or the wall's top: ``FarFloor.face_point`` (ours; false: the
+    ``end_rows`` above it only)."""
+    face_colour: float = 30.0
+    """... and a column keeps it only when its mean colour (CIELAB, 8-bit units) at
+    ``face_low_m`` above the floor is within this of its colour from ``face_high_m`` up: a box's
+    front, lower than a wall, shows the wall above it (0 = no colour test)."""
+    face_low_m: tuple[float, float] = (0.15, 0.35)
+    """Heights of a face's low band (above a skirting board, under a box's top), m."""
+    face_high_m: float = 0.9
+    """Height from which a face's high band goes up, m."""
+    face_keep_share: float = 0.5
+    """A wall whose points keep their faces less often than this after the colour test keeps none:
+    furniture (a desk's legs, a chair's) with the wall showing over and between it."""
 
 
 @dataclass(frozen=True)
@@ -382,6 +397,13 @@ class LayoutConfig:
     far_floor_weight: float = 1.0
     """Weight of a far-floor pixel (:mod:`frame_parser.far_floor`) against a wall that would stand
     in front of it, as of a reading seen through the wall (ours)."""
+    far_face_weight: float = 1.0
+    """Weight of an unread pixel over a far-floor boundary point (``FarFloor.face_point``) against
+    a wall not standing on that point, within the far walls' line tolerance; a wall standing there
+    gets none (ours; 0 = off)."""
+    far_face_skirting_m: float = 0.1
+    """... nor a wall up to this much nearer, over the camera's height, of the point's distance:
+    the floor's colour run on over a skirting board this high ends past the wall, m."""
     walls_in_front_rel: float = 0.05
     """A reading lying on an observed wall's plane (within this fraction of its depth) and this much
     in front of the unobserved wall -- backdrop or far -- the layout gives its pixel shows that

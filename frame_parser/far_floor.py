@@ -81,6 +81,16 @@ class FarFloor:
     from the floor's end up to the wall's readings over it, holding the depth where the floor
     ends there, less ``opening_rel`` (0 elsewhere): a wall nearer than that, in the sensor's
     range, would have been read."""
+    face_point: np.ndarray | None = None
+    """(H, W) int32 or None: per unread pixel over a boundary point beyond the range, from it up
+    to the column's next reading or the far wall's top (``config.face_to_read``), that point's
+    index in ``boundary_m`` (-1 elsewhere): the pixel shows what stands on the floor there."""
+    tolerance_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    """(N, 2) how far from each boundary point's x (y) a line x = c (y = c) may pass and still
+    hold it (``line_tolerance_rel`` of it, at least ``line_tolerance_m``), m."""
+    point_wall: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    """(N,) each boundary point's wall in ``walls`` (a far wall fitted to it, or the wall its line
+    coincides with), -1 for none; only points with one have a face (``face_point``)."""
 
 
 def colour_bins(rgb: np.ndarray, bins: tuple[int, int, int]) -> np.ndarray:
@@ -187,12 +197,84 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     face_rows = np.clip(stop_rows[None, :] - np.arange(config.end_rows)[:, None], 0, h - 1)
     face[face_rows, np.broadcast_to(columns, face_rows.shape)] = True
     face &= ~read
-    far = far_walls(points_m, walls, config)  # a wall unread in range often goes on beyond it
     top_height = frame.ceiling_height_m or frame.camera_height_m
+    far, point_wall = far_walls(points_m, walls, config)  # a wall unread in range often goes on beyond it
+    face_point = None
+    if config.face_to_read:
+        faced = beyond & (point_wall >= 0)
+        if faced.any():
+            face_point = _face_points(np.flatnonzero(faced), columns, stop_rows, t, read, rays_z,
+                                      top_height - frame.camera_height_m)
+            if config.face_colour > 0:
+                face_point = _same_above(face_point, rgb, rays_z, t, frame.camera_height_m, config)
+                # A wall most of whose points changed colour going up is furniture: none of them faces.
+                before = np.bincount(point_wall[faced], minlength=len(walls.walls) + len(far))
+                kept = np.zeros(len(points_m), bool)
+                kept[np.unique(face_point[face_point >= 0])] = True
+                after = np.bincount(point_wall[faced & kept], minlength=len(before))
+                furniture = np.flatnonzero((before > 0) & (after < config.face_keep_share * before))
+                face_point[np.isin(point_wall, furniture)[np.maximum(face_point, 0)] & (face_point >= 0)] = -1
     added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0, far=True)
              for k, (axis, position, segments) in enumerate(far)]
     out_walls = WallSet(walls.walls + tuple(added), walls.labels) if added else walls
-    return FarFloor(mask, face, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls, ~beyond, openings)
+    return FarFloor(mask, face, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls, ~beyond, openings,
+                    face_point, line_tolerances(points_m, config), point_wall)
+
+
+def line_tolerances(points_m: np.ndarray, config: FarFloorConfig) -> np.ndarray:
+    """(N, 2) how far a Manhattan line may pass from each boundary point's x (y) and hold it, m:
+    ``line_tolerance_rel`` of the coordinate, never less than ``line_tolerance_m``."""
+    return np.maximum(config.line_tolerance_rel * np.abs(points_m), config.line_tolerance_m)
+
+
+def _same_above(face_point: np.ndarray, rgb: np.ndarray, rays_z: np.ndarray, depth_m: np.ndarray,
+                camera_height_m: float, config: FarFloorConfig) -> np.ndarray:
+    """``face_point`` without the columns whose face changes colour going up: furniture's front.
+
+    Per column, the mean CIELAB colour of its face's pixels ``config.face_low_m`` above the floor
+    (at its boundary point's depth, ``depth_m`` per point) against that of those from
+    ``config.face_high_m`` up; more than ``config.face_colour`` apart, what stands on the point is
+    lower than a wall (a box before the wall, which shows above it). A column with pixels in one
+    band only keeps its face.
+    """
+    has = face_point >= 0
+    columns = np.flatnonzero(has.any(axis=0))
+    sub = face_point[:, columns]
+    inside = sub >= 0
+    height = camera_height_m + rays_z[:, columns] * depth_m[np.maximum(sub, 0)]  # above the floor, m
+    lab = cv2.cvtColor(np.ascontiguousarray(rgb[:, columns]), cv2.COLOR_RGB2LAB).astype(np.float64)
+    low = inside & (height >= config.face_low_m[0]) & (height <= config.face_low_m[1])
+    high = inside & (height >= config.face_high_m)
+    n_low, n_high = low.sum(axis=0), high.sum(axis=0)
+    mean_low = (lab * low[..., None]).sum(axis=0) / np.maximum(n_low, 1)[:, None]
+    mean_high = (lab * high[..., None]).sum(axis=0) / np.maximum(n_high, 1)[:, None]
+    changes = (n_low > 0) & (n_high > 0) & (np.linalg.norm(mean_low - mean_high, axis=1) > config.face_colour)
+    out = face_point.copy()
+    out[:, columns[changes]] = -1
+    return out
+
+
+def _face_points(points: np.ndarray, columns: np.ndarray, stop_rows: np.ndarray, depth_m: np.ndarray,
+                 read: np.ndarray, rays_z: np.ndarray, top_m: float) -> np.ndarray:
+    """(H, W) int32: :attr:`FarFloor.face_point` for the boundary points ``points`` (indices).
+
+    Each one's column from its stop row up to the row under the column's nearest reading above
+    it, and no higher than where a wall standing on the point reaches ``top_m`` above the
+    camera (``rays_z`` (H, W): each pixel's ray's height per unit depth, Manhattan frame;
+    ``depth_m``: each point's depth, camera z).
+    """
+    h, w = read.shape
+    out = np.full((h, w), -1, np.int32)
+    cols, stops = columns[points], stop_rows[points]
+    rows = np.arange(h)[:, None]
+    above = rows <= stops[None, :]
+    read_above = read[:, cols] & above
+    first = np.where(read_above.any(axis=0), h - np.argmax(read_above[::-1], axis=0), 0)  # the row under it
+    under_top = rays_z[:, cols] * depth_m[points][None, :] <= top_m
+    keep = above & (rows >= first[None, :]) & under_top & ~read[:, cols]
+    r, k = np.nonzero(keep)
+    out[r, cols[k]] = points[k]
+    return out
 
 
 def _run_ends(free: np.ndarray, read: np.ndarray, top: np.ndarray, config: FarFloorConfig,
@@ -354,7 +436,7 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
 
 
 def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig
-              ) -> list[tuple[int, float, tuple[tuple[float, float], ...]]]:
+              ) -> tuple[list[tuple[int, float, tuple[tuple[float, float], ...]]], np.ndarray]:
     """Far walls from the boundary points: the Manhattan lines most of them lie on, greedily.
 
     A point lies on the line x = c (or y = c) within ``line_tolerance_rel`` of its own x (or y),
@@ -366,11 +448,16 @@ def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig
     Returns
     -------
     list of (axis, position_m, segments_m)
+        The far walls.
+    (N,) int64
+        Each point's wall: its index in ``walls.walls`` followed by the far walls, -1 for none
+        (a line of too few points, or one that ended up with no segment).
     """
     remaining = np.ones(len(points_m), bool)
-    tolerances = np.maximum(config.line_tolerance_rel * np.abs(points_m), config.line_tolerance_m)  # (N, 2)
+    tolerances = line_tolerances(points_m, config)
     out: list[tuple[int, float, tuple[tuple[float, float], ...]]] = []
     observed = list(walls.walls)
+    assigned = np.full(len(points_m), -1, np.int64)
     while remaining.sum() >= config.min_columns:
         best = None
         for axis in (0, 1):
@@ -387,7 +474,11 @@ def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig
         inliers = remaining & (np.abs(points_m[:, axis] - points_m[k, axis]) <= tolerances[k, axis])
         remaining &= ~inliers
         position = float(np.median(points_m[inliers, axis]))
-        if abs(position) < 1e-3 or coincides_with_observed(axis, position, observed, config.observed_rel):
+        if abs(position) < 1e-3:
+            continue
+        same = [k for k, w in enumerate(observed) if coincides_with_observed(axis, position, [w], config.observed_rel)]
+        if same:  # the points lie on that wall (the nearest such)
+            assigned[inliers] = min(same, key=lambda k: abs(observed[k].position_m - position))
             continue
         along = np.sort(points_m[inliers, 1 - axis])
         gap = config.max_gap_rel * np.hypot(position, along[:-1])  # of each point's distance
@@ -396,6 +487,7 @@ def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig
         segments = tuple((float(p[0]), float(p[-1])) for p in pieces if len(p) >= config.min_columns // 2)
         if not segments:
             continue
+        assigned[inliers] = len(observed)
         out.append((axis, position, segments))
         observed.append(Wall(-1, axis, position, segments, True, (), (0.0, 0.0), 0))
-    return out
+    return out, assigned

@@ -409,6 +409,21 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
             floor_first = to_floor[None, :] < t[:, face]  # wall j would show this pixel as floor
             inside[:, face] |= floor_first
             penalty[:, face] = np.where(floor_first, config.far_floor_weight, penalty[:, face])
+        if far_floor.face_point is not None and config.far_face_weight > 0:
+            # Over a boundary point, unread up to the next reading: what stands on the floor there.
+            # A wall standing on that point shows it; another shows something else there.
+            point = far_floor.face_point[::stride, ::stride].ravel()
+            over = np.flatnonzero(point >= 0)
+            ends_m, tolerance_m = far_floor.boundary_m[point[over]], far_floor.tolerance_m[point[over]]
+            own = far_floor.point_wall[point[over]]
+            # The floor's colour may run on over a skirting board: the point then lies past the wall.
+            skirting = config.far_face_skirting_m / max(frame.camera_height_m, 1e-6)
+            for j, wall in enumerate(walls.walls):
+                past = (wall.position_m - ends_m[:, wall.axis]) * np.sign(ends_m[:, wall.axis])  # > 0: wall beyond
+                reach = tolerance_m[:, wall.axis]
+                elsewhere = (own != j) & ((past > reach) | (past < -reach - skirting * np.abs(ends_m[:, wall.axis])))
+                penalty[j, over] = np.where(elsewhere, np.maximum(penalty[j, over], config.far_face_weight), 0.0)
+                inside[j, over] |= elsewhere
         if far_floor.openings is not None:
             # Seen through a doorway: a wall in front of where the floor ends that the sensor would
             # read at all (nearer than its farthest reading) is not there, as within its reliable range.

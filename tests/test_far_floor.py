@@ -173,3 +173,82 @@ def test_the_next_rooms_wall_is_found_through_a_doorway_over_its_own_floor():
     assert before.far_floor.openings is None
     assert not any(w.far and abs(abs(w.position_m) - 7.0) < 0.5 for w in before.walls.walls)
     assert np.mean(before.layout_labels[back] == 10) > 0.8
+
+
+def _stepped_end(step_x_m=0.1, back_y_m=9.5, box_m=None, seed=4):
+    """The corridor of :func:`_corridor` whose end wall steps back: y = 8 left of x =
+    ``step_x_m``, y = ``back_y_m`` right of it (and the step's face between), all beyond the
+    range. ``box_m`` (x0, x1, y0, y1, height): a box of another colour on the floor there.
+    Returns the frame and the true label per pixel (1 floor, 10 the sides, 11 the near end,
+    12 the far end, 13 the step, 14 the box)."""
+    k, rays_m = _rays()
+    x, y, z = rays_m[..., 0], rays_m[..., 1], rays_m[..., 2]
+    inf = np.inf
+    with np.errstate(divide="ignore", invalid="ignore"):
+        side = np.where(x < 0, SIDES_M[0] / x, np.where(x > 0, SIDES_M[1] / x, inf))
+        floor = np.where(z < 0, HEIGHT_M / -z, inf)
+        near_end = np.where(y > 0, END_WALL_M / y, inf)
+        near_end = np.where(near_end * x < step_x_m, near_end, inf)
+        far_end = np.where(y > 0, back_y_m / y, inf)
+        far_end = np.where(far_end * x >= step_x_m, far_end, inf)
+        step = np.where(x > 0, step_x_m / x, inf)
+        step = np.where((step * y >= END_WALL_M) & (step * y <= back_y_m), step, inf)
+        surfaces = [side, floor, near_end, far_end, step]
+        if box_m is not None:
+            x0, x1, y0, _, top = box_m
+            front = np.where(y > 0, y0 / y, inf)
+            inside = (front * x >= x0) & (front * x <= x1) & (front * z + HEIGHT_M <= top)
+            surfaces.append(np.where(inside, front, inf))
+    hits = np.stack(surfaces)
+    which, depth = np.argmin(hits, axis=0), np.min(hits, axis=0)
+    truth = np.array([10, 1, 11, 12, 13, 14])[which]
+    colours = np.array([(150, 150, 160), (150, 95, 50), (110, 125, 150), (110, 125, 150), (110, 125, 150),
+                        (60, 150, 60)], float)
+    rgb = colours[which] * (0.85 + 0.15 * np.random.default_rng(seed).random(which.shape))[..., None]
+    read = np.where(depth <= 4.5, depth, 0.0).astype(np.float32)
+    return RGBDFrame(np.clip(rgb, 0, 255).astype(np.uint8), read, k), truth
+
+
+def _far_wall_at(parse, labels, truth_mask):
+    """The wall most of ``truth_mask``'s pixels are labelled with, or None."""
+    label = np.bincount(labels[truth_mask]).argmax()
+    return parse.walls.walls[label - 10] if label >= 10 else None
+
+
+def test_what_stands_where_the_far_floor_ends_is_seen_up_to_its_top():
+    """A far end wall stepping back 1.5 m: the floor seen in colour ends on each part, and what
+    shows above each end is that part -- the layout follows the step, which the few floor rows
+    between the two feet could not make it do."""
+    frame, truth = _stepped_end()
+    parse = parse_frame(frame, ParserConfig(), SensorConfig())
+    assert parse.far_floor.face_point is not None
+    labels = parse.layout_labels
+    for part, y_m in ((11, END_WALL_M), (12, 9.5)):
+        wall = _far_wall_at(parse, labels, truth == part)
+        assert wall is not None and wall.far and wall.position_m == pytest.approx(y_m, rel=0.04)
+        assert np.mean(labels[truth == part] == 10 + wall.wall_id) > 0.85
+
+    config = ParserConfig()
+    off = dataclasses.replace(config, layout=dataclasses.replace(config.layout, far_face_weight=0.0))
+    before = parse_frame(frame, off, SensorConfig())
+    walls = [_far_wall_at(before, before.layout_labels, truth == part) for part in (11, 12)]
+    assert walls[0] is walls[1]  # one wall for both parts: the step is lost
+
+
+def test_a_box_beyond_the_range_shows_the_wall_over_it_and_gets_no_face():
+    """A box 1.2 m wide and 0.35 m high on the far floor, 2.8 m before the end wall: the floor
+    ends at its foot, but its face changes colour going up (the wall shows over it): not a wall."""
+    frame, truth = _stepped_end(step_x_m=5.0, box_m=(-0.6, 0.6, 5.2, 5.5, 0.35))
+    parse = parse_frame(frame, ParserConfig(), SensorConfig())
+    far = parse.far_floor
+    box_points = (np.abs(far.boundary_m[:, 1] - 5.2) < 0.25) & (np.abs(far.boundary_m[:, 0]) < 0.6)
+    assert box_points.sum() >= 12  # the floor ends at the box's foot in many columns
+    face = far.face_point if far.face_point is not None else np.full(truth.shape, -1)
+    assert not np.isin(face, np.flatnonzero(box_points)).any()  # but none of them has a face
+    end = _far_wall_at(parse, parse.layout_labels, truth == 11)
+    assert end is not None and end.position_m == pytest.approx(END_WALL_M, rel=0.04)
+
+    config = ParserConfig()
+    no_colour = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, face_colour=0.0))
+    faced = parse_frame(frame, no_colour, SensorConfig()).far_floor.face_point
+    assert faced is not None and np.isin(faced, np.flatnonzero(box_points)).any()

@@ -31,12 +31,14 @@ FLOORS = {
     # the far floor counted too and walls.free_top_of_read; 0.959, 5 with segments ending at their
     # points, not their bins' edges, once the walls are chosen (walls.segment_end_percentile; 0.970, 6
     # when the furniture rule saw the tighter ends too, which cost other sets' cabinets); 0.970, 6 once
-    # the corner tests took a face's ends at its points (walls.protrusion_corner_at_points, 57313ff)
+    # the corner tests took a face's ends at its points (walls.protrusion_corner_at_points, 57313ff);
+    # 0.973, 6 with the far floor's faces (cf5788a; 0.968, 5 before a wall whose points mostly lose
+    # their faces kept none: desk legs beyond the range took the far wall of view 4)
     "office_corridor.toml": (0.965, 6),
     # reached 0.967, 5 (0.964, 5 at wall_front_weight 0.3; 0.966, 5 before 7ca5578; 0.970, 6 at 9e82382)
     # reached 0.975, 6 with the far floor (0.967, 5 without); 0.978, 5 with what ends the far floor
     # counted too and walls.free_top_of_read (the sixth view lost to the first); 0.987, 6 with
-    # segments ending at their points (walls.segment_end_percentile)
+    # segments ending at their points (walls.segment_end_percentile); 0.985, 6 with the far floor's faces
     "two_rooms.toml": (0.98, 6),
 }
 

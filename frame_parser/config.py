@@ -338,8 +338,9 @@ class FarFloorConfig:
     front, lower than a wall, shows the wall above it (0 = no colour test)."""
     face_low_m: tuple[float, float] = (0.15, 0.35)
     """Heights of a face's low band (above a skirting board, under a box's top), m."""
-    face_high_m: float = 0.9
-    """Height from which a face's high band goes up, m."""
+    face_high_m: tuple[float, float] = (0.9, 2.2)
+    """Heights of a face's high band, m: up to over a person's head (the colours looked at there
+    even where the face itself stops lower, under an unseen ceiling at the camera's height)."""
     face_keep_share: float = 0.5
     """A wall whose points keep their faces less often than this after the colour test keeps none:
     furniture (a desk's legs, a chair's) with the wall showing over and between it."""

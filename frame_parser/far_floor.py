@@ -205,8 +205,10 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
         if faced.any():
             face_point = _face_points(np.flatnonzero(faced), columns, stop_rows, t, read, rays_z,
                                       top_height - frame.camera_height_m)
-            if config.face_colour > 0:
-                face_point = _same_above(face_point, rgb, rays_z, t, frame.camera_height_m, config)
+            if config.face_colour > 0:  # the colours up to the high band's top, over the wall's if need be
+                run = _face_points(np.flatnonzero(faced), columns, stop_rows, t, read, rays_z,
+                                   max(config.face_high_m[1], top_height) - frame.camera_height_m)
+                face_point = _same_above(face_point, run, rgb, rays_z, t, frame.camera_height_m, config)
                 # A wall most of whose points changed colour going up is furniture: none of them faces.
                 before = np.bincount(point_wall[faced], minlength=len(walls.walls) + len(far))
                 kept = np.zeros(len(points_m), bool)
@@ -227,24 +229,25 @@ def line_tolerances(points_m: np.ndarray, config: FarFloorConfig) -> np.ndarray:
     return np.maximum(config.line_tolerance_rel * np.abs(points_m), config.line_tolerance_m)
 
 
-def _same_above(face_point: np.ndarray, rgb: np.ndarray, rays_z: np.ndarray, depth_m: np.ndarray,
-                camera_height_m: float, config: FarFloorConfig) -> np.ndarray:
+def _same_above(face_point: np.ndarray, run_point: np.ndarray, rgb: np.ndarray, rays_z: np.ndarray,
+                depth_m: np.ndarray, camera_height_m: float, config: FarFloorConfig) -> np.ndarray:
     """``face_point`` without the columns whose face changes colour going up: furniture's front.
 
-    Per column, the mean CIELAB colour of its face's pixels ``config.face_low_m`` above the floor
-    (at its boundary point's depth, ``depth_m`` per point) against that of those from
-    ``config.face_high_m`` up; more than ``config.face_colour`` apart, what stands on the point is
-    lower than a wall (a box before the wall, which shows above it). A column with pixels in one
-    band only keeps its face.
+    Per column, the mean CIELAB colour of its unread run's pixels (``run_point``: as
+    ``face_point``, reaching up to the high band's top) ``config.face_low_m`` above the floor (at
+    its boundary point's depth, ``depth_m`` per point) against that of those within
+    ``config.face_high_m``; more than ``config.face_colour`` apart, what stands on the point is
+    lower than a wall (a box before the wall, which shows above it; a person, above whose head it
+    does). A column with pixels in one band only keeps its face.
     """
     has = face_point >= 0
     columns = np.flatnonzero(has.any(axis=0))
-    sub = face_point[:, columns]
+    sub = run_point[:, columns]
     inside = sub >= 0
     height = camera_height_m + rays_z[:, columns] * depth_m[np.maximum(sub, 0)]  # above the floor, m
     lab = cv2.cvtColor(np.ascontiguousarray(rgb[:, columns]), cv2.COLOR_RGB2LAB).astype(np.float64)
     low = inside & (height >= config.face_low_m[0]) & (height <= config.face_low_m[1])
-    high = inside & (height >= config.face_high_m)
+    high = inside & (height >= config.face_high_m[0]) & (height <= config.face_high_m[1])
     n_low, n_high = low.sum(axis=0), high.sum(axis=0)
     mean_low = (lab * low[..., None]).sum(axis=0) / np.maximum(n_low, 1)[:, None]
     mean_high = (lab * high[..., None]).sum(axis=0) / np.maximum(n_high, 1)[:, None]

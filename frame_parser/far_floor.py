@@ -200,22 +200,9 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     top_height = frame.ceiling_height_m or frame.camera_height_m
     far, point_wall = far_walls(points_m, walls, config)  # a wall unread in range often goes on beyond it
     face_point = None
-    if config.face_to_read:
-        faced = beyond & (point_wall >= 0)
-        if faced.any():
-            face_point = _face_points(np.flatnonzero(faced), columns, stop_rows, t, read, rays_z,
-                                      top_height - frame.camera_height_m)
-            if config.face_colour > 0:  # the colours up to the high band's top, over the wall's if need be
-                run = _face_points(np.flatnonzero(faced), columns, stop_rows, t, read, rays_z,
-                                   max(config.face_high_m[1], top_height) - frame.camera_height_m)
-                face_point = _same_above(face_point, run, rgb, rays_z, t, frame.camera_height_m, config)
-                # A wall most of whose points changed colour going up is furniture: none of them faces.
-                before = np.bincount(point_wall[faced], minlength=len(walls.walls) + len(far))
-                kept = np.zeros(len(points_m), bool)
-                kept[np.unique(face_point[face_point >= 0])] = True
-                after = np.bincount(point_wall[faced & kept], minlength=len(before))
-                furniture = np.flatnonzero((before > 0) & (after < config.face_keep_share * before))
-                face_point[np.isin(point_wall, furniture)[np.maximum(face_point, 0)] & (face_point >= 0)] = -1
+    if config.face_to_read and (beyond & (point_wall >= 0)).any():
+        face_point = _faces(np.flatnonzero(beyond & (point_wall >= 0)), columns, stop_rows, t, point_wall, read,
+                            rays_z, rgb, frame.camera_height_m, top_height, config)
     added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0, far=True)
              for k, (axis, position, segments) in enumerate(far)]
     out_walls = WallSet(walls.walls + tuple(added), walls.labels) if added else walls
@@ -229,55 +216,68 @@ def line_tolerances(points_m: np.ndarray, config: FarFloorConfig) -> np.ndarray:
     return np.maximum(config.line_tolerance_rel * np.abs(points_m), config.line_tolerance_m)
 
 
-def _same_above(face_point: np.ndarray, run_point: np.ndarray, rgb: np.ndarray, rays_z: np.ndarray,
-                depth_m: np.ndarray, camera_height_m: float, config: FarFloorConfig) -> np.ndarray:
-    """``face_point`` without the columns whose face changes colour going up: furniture's front.
-
-    Per column, the mean CIELAB colour of its unread run's pixels (``run_point``: as
-    ``face_point``, reaching up to the high band's top) ``config.face_low_m`` above the floor (at
-    its boundary point's depth, ``depth_m`` per point) against that of those within
-    ``config.face_high_m``; more than ``config.face_colour`` apart, what stands on the point is
-    lower than a wall (a box before the wall, which shows above it; a person, above whose head it
-    does). A column with pixels in one band only keeps its face.
-    """
-    has = face_point >= 0
-    columns = np.flatnonzero(has.any(axis=0))
-    sub = run_point[:, columns]
-    inside = sub >= 0
-    height = camera_height_m + rays_z[:, columns] * depth_m[np.maximum(sub, 0)]  # above the floor, m
-    lab = cv2.cvtColor(np.ascontiguousarray(rgb[:, columns]), cv2.COLOR_RGB2LAB).astype(np.float64)
-    low = inside & (height >= config.face_low_m[0]) & (height <= config.face_low_m[1])
-    high = inside & (height >= config.face_high_m[0]) & (height <= config.face_high_m[1])
-    n_low, n_high = low.sum(axis=0), high.sum(axis=0)
-    mean_low = (lab * low[..., None]).sum(axis=0) / np.maximum(n_low, 1)[:, None]
-    mean_high = (lab * high[..., None]).sum(axis=0) / np.maximum(n_high, 1)[:, None]
-    changes = (n_low > 0) & (n_high > 0) & (np.linalg.norm(mean_low - mean_high, axis=1) > config.face_colour)
-    out = face_point.copy()
-    out[:, columns[changes]] = -1
-    return out
-
-
-def _face_points(points: np.ndarray, columns: np.ndarray, stop_rows: np.ndarray, depth_m: np.ndarray,
-                 read: np.ndarray, rays_z: np.ndarray, top_m: float) -> np.ndarray:
-    """(H, W) int32: :attr:`FarFloor.face_point` for the boundary points ``points`` (indices).
+def _faces(points: np.ndarray, columns: np.ndarray, stop_rows: np.ndarray, depth_m: np.ndarray,
+           point_wall: np.ndarray, read: np.ndarray, rays_z: np.ndarray, rgb: np.ndarray, camera_height_m: float,
+           top_m: float, config: FarFloorConfig) -> np.ndarray | None:
+    """(H, W) int32 :attr:`FarFloor.face_point` for the boundary points ``points`` (indices), or None.
 
     Each one's column from its stop row up to the row under the column's nearest reading above
-    it, and no higher than where a wall standing on the point reaches ``top_m`` above the
-    camera (``rays_z`` (H, W): each pixel's ray's height per unit depth, Manhattan frame;
-    ``depth_m``: each point's depth, camera z).
+    it, no higher than where a wall standing on the point reaches ``top_m`` above the floor
+    (``rays_z`` (H, W): each pixel's ray's height per unit depth, Manhattan frame; ``depth_m``:
+    each point's depth, camera z). With ``config.face_colour``, a column whose run changes
+    colour going up -- the mean CIELAB colour ``face_low_m`` above the floor against that within
+    ``face_high_m``, more than ``face_colour`` apart -- shows something lower than a wall (a box
+    before the wall, which shows above it; a person, above whose head it does) and has no face;
+    the run is followed up to the high band's top for this even where the face stops lower (an
+    unseen ceiling is put at the camera's height). A column with pixels in one band only keeps
+    its face. A wall (``point_wall``) whose points keep their faces less often than
+    ``face_keep_share`` keeps none: furniture, with the wall showing over and between it.
     """
-    h, w = read.shape
-    out = np.full((h, w), -1, np.int32)
-    cols, stops = columns[points], stop_rows[points]
-    rows = np.arange(h)[:, None]
-    above = rows <= stops[None, :]
-    read_above = read[:, cols] & above
-    first = np.where(read_above.any(axis=0), h - np.argmax(read_above[::-1], axis=0), 0)  # the row under it
-    under_top = rays_z[:, cols] * depth_m[points][None, :] <= top_m
-    keep = above & (rows >= first[None, :]) & under_top & ~read[:, cols]
-    r, k = np.nonzero(keep)
-    out[r, cols[k]] = points[k]
+    reach = max(top_m, config.face_high_m[1]) if config.face_colour > 0 else top_m
+    rows, cols, point, height = _runs_up(points, columns, stop_rows, depth_m, read, rays_z, camera_height_m, reach)
+    keep = np.ones(len(depth_m), bool)
+    if config.face_colour > 0 and len(rows):
+        lab = cv2.cvtColor(np.ascontiguousarray(rgb[rows, cols][:, None]), cv2.COLOR_RGB2LAB)[:, 0].astype(np.float64)
+        low = (height >= config.face_low_m[0]) & (height <= config.face_low_m[1])
+        high = (height >= config.face_high_m[0]) & (height <= config.face_high_m[1])
+        n = len(depth_m)
+        n_low, n_high = np.bincount(point[low], minlength=n), np.bincount(point[high], minlength=n)
+        mean_low = (np.stack([np.bincount(point[low], lab[low, c], n) for c in range(3)], 1)
+                    / np.maximum(n_low, 1)[:, None])
+        mean_high = (np.stack([np.bincount(point[high], lab[high, c], n) for c in range(3)], 1)
+                     / np.maximum(n_high, 1)[:, None])
+        keep = ~((n_low > 0) & (n_high > 0) & (np.linalg.norm(mean_low - mean_high, axis=1) > config.face_colour))
+        walls_of = point_wall[points]
+        before = np.bincount(walls_of, minlength=point_wall.max() + 1)
+        after = np.bincount(walls_of[keep[points]], minlength=len(before))
+        furniture = (before > 0) & (after < config.face_keep_share * before)
+        keep &= ~furniture[np.maximum(point_wall, 0)]
+    shown = keep[point] & (height <= top_m)
+    if not shown.any():
+        return None
+    out = np.full(read.shape, -1, np.int32)
+    out[rows[shown], cols[shown]] = point[shown]
     return out
+
+
+def _runs_up(points: np.ndarray, columns: np.ndarray, stop_rows: np.ndarray, depth_m: np.ndarray,
+             read: np.ndarray, rays_z: np.ndarray, camera_height_m: float, top_m: float
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The unread pixels over the boundary points ``points``: each one's column from its stop row
+    up to the row under its nearest reading above, no higher than ``top_m`` above the floor at
+    the point's depth. Returns their rows, columns, points and heights above the floor (m)."""
+    h = read.shape[0]
+    cols, stops = columns[points], stop_rows[points]
+    r0 = max(int(np.argmax((rays_z[:, cols] * depth_m[points][None, :] <= top_m - camera_height_m).any(axis=1))), 0)
+    rows = np.arange(r0, h)[:, None]
+    band = read[r0:, cols]
+    above = rows <= stops[None, :]
+    read_above = band & above
+    first = np.where(read_above.any(axis=0), r0 + len(rows) - np.argmax(read_above[::-1], axis=0), 0)  # under it
+    height = camera_height_m + rays_z[r0:, cols] * depth_m[points][None, :]
+    keep = above & (rows >= first[None, :]) & (height <= top_m) & ~band
+    r, k = np.nonzero(keep)
+    return r + r0, cols[k], points[k], height[r, k]
 
 
 def _run_ends(free: np.ndarray, read: np.ndarray, top: np.ndarray, config: FarFloorConfig,

@@ -334,7 +334,7 @@ class FarFloorConfig:
     ``end_rows`` above it only)."""
     face_colour: float = 30.0
     """... and a column keeps it only when its mean colour (CIELAB, 8-bit units) at
-    ``face_low_m`` above the floor is within this of its colour from ``face_high_m`` up: a box's
+    ``face_low_m`` above the floor is within this of its colour at ``face_high_m``: a box's
     front, lower than a wall, shows the wall above it (0 = no colour test)."""
     face_low_m: tuple[float, float] = (0.15, 0.35)
     """Heights of a face's low band (above a skirting board, under a box's top), m."""

@@ -479,9 +479,9 @@ def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig
         position = float(np.median(points_m[inliers, axis]))
         if abs(position) < 1e-3:
             continue
-        same = [k for k, w in enumerate(observed) if coincides_with_observed(axis, position, [w], config.observed_rel)]
+        same = [j for j, w in enumerate(observed) if coincides_with_observed(axis, position, [w], config.observed_rel)]
         if same:  # the points lie on that wall (the nearest such)
-            assigned[inliers] = min(same, key=lambda k: abs(observed[k].position_m - position))
+            assigned[inliers] = min(same, key=lambda j: abs(observed[j].position_m - position))
             continue
         along = np.sort(points_m[inliers, 1 - axis])
         gap = config.max_gap_rel * np.hypot(position, along[:-1])  # of each point's distance

@@ -193,6 +193,10 @@ class WallsConfig:
     """A plane this wide (a cabinet, a person; narrower is a wall's end at a doorway) standing in
     front of a parallel wall that shows beyond both of its ends is furniture, not a wall, m (not in
     the paper; (0, 0) disables)."""
+    protrusion_unlike_m: tuple[float, float] = (1.5, 1.5)
+    """... or up to this wide and this far before the wall behind when its mean colour differs
+    from that wall's by ``protrusion_flush_colour`` at least (a partition; a jog is painted like
+    its wall; ours, the bounds above = off), m."""
     protrusion_depth_m: tuple[float, float] = (0.1, 1.0)
     """... when the wall behind it is this far behind it, m."""
     protrusion_gap_m: float = 0.1

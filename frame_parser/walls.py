@@ -394,7 +394,10 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
         if not near.segments_m:
             continue
         n0, n1 = near.segments_m[0][0], near.segments_m[-1][1]
-        if not width_lo <= n1 - n0 <= width_hi:
+        # Wider, or farther before the wall behind, it is furniture only coloured unlike that wall.
+        unlike_width, unlike_depth = config.protrusion_unlike_m
+        wide = 0 < width_hi < n1 - n0 <= unlike_width
+        if not (width_lo <= n1 - n0 <= width_hi or (wide and colours is not None)):
             continue
         if ceiling_height_m is not None and near.z_range_m[1] > ceiling_height_m - 2 * config.free_top_margin_m:
             continue
@@ -406,8 +409,13 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
             if back.axis != near.axis or np.sign(back.position_m) != np.sign(near.position_m):
                 continue
             step = abs(back.position_m) - abs(near.position_m)
-            if not depth_lo <= step <= depth_hi:
+            deep = 0 < depth_hi < step <= unlike_depth and colours is not None
+            if not (depth_lo <= step <= depth_hi or deep):
                 continue
+            if (wide or deep) and not (near.wall_id in colours and back.wall_id in colours
+                                       and np.linalg.norm(colours[near.wall_id] - colours[back.wall_id])
+                                       >= config.protrusion_flush_colour):
+                continue  # painted like the wall behind: its jog
             ratio = near.position_m / back.position_m  # central projection of `back` onto `near`'s plane
             projected = [(s0 * ratio, s1 * ratio) for s0, s1 in back.segments_m]
             reach0 = abs(n0) * (1 - ratio) + gap

@@ -652,3 +652,29 @@ def test_readings_on_an_observed_wall_in_front_of_an_unobserved_one_show_that_wa
     kept = labels.copy()
     show_walls_in_front(kept, depth.copy(), readings, k, level, WallSet((doorway, observed), on_wall), 0.05)
     assert (kept == labels).all()
+
+
+def test_a_partition_wider_and_farther_before_its_wall_is_furniture_when_coloured_unlike_it():
+    import dataclasses
+
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import Wall, protrusions
+
+    config = WallsConfig()
+    # A free-standing partition y = 2.0 from x = -0.7 to 0.7 (1.4 m wide), the wall behind y = 3.2
+    # (1.2 m behind) seen beyond both its ends: past the rule's 1 m width and 1 m depth.
+    partition = Wall(0, 1, 2.0, ((-0.7, 0.7),), False, (), (0.0, 1.6), 4000)
+    back = Wall(1, 1, 3.2, ((-3.0, -1.4), (1.4, 3.0)), False, (), (0.0, 2.4), 9000)
+    white, navy = np.array([230.0, 128.0, 128.0]), np.array([40.0, 135.0, 110.0])
+    assert protrusions([partition, back], config) == set()  # no colours: the bounds as before
+    assert protrusions([partition, back], config, colours={0: navy, 1: white}) == {0}
+    # Painted like the wall behind it, it is that wall's jog (a chimney breast, a wide pilaster).
+    assert protrusions([partition, back], config, colours={0: white + 5.0, 1: white}) == set()
+    # Off: the bounds of protrusion_width_m and protrusion_depth_m only.
+    off = dataclasses.replace(config, protrusion_unlike_m=(1.0, 1.0))
+    assert protrusions([partition, back], off, colours={0: navy, 1: white}) == set()
+    # Wider than 1.5 m or more than 1.5 m before the wall, a wall whatever its colour.
+    wider = dataclasses.replace(partition, segments_m=((-0.85, 0.85),))
+    assert protrusions([wider, back], config, colours={0: navy, 1: white}) == set()
+    farther = dataclasses.replace(back, position_m=3.7, segments_m=((-3.0, -1.6), (1.6, 3.0)))
+    assert protrusions([partition, farther], config, colours={0: navy, 1: white}) == set()

@@ -412,9 +412,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
             deep = 0 < depth_hi < step <= unlike_depth and colours is not None
             if not (depth_lo <= step <= depth_hi or deep):
                 continue
-            if (wide or deep) and not (near.wall_id in colours and back.wall_id in colours
-                                       and np.linalg.norm(colours[near.wall_id] - colours[back.wall_id])
-                                       >= config.protrusion_flush_colour):
+            apart = _colour_apart(near, back, colours)  # None: a colour unknown
+            if (wide or deep) and not (apart is not None and apart >= config.protrusion_flush_colour):
                 continue  # painted like the wall behind: its jog
             ratio = near.position_m / back.position_m  # central projection of `back` onto `near`'s plane
             projected = [(s0 * ratio, s1 * ratio) for s0, s1 in back.segments_m]
@@ -431,9 +430,7 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
                                                       (point_ends or {}).get(near.wall_id))
                     side0, side1 = side0 or corner0, side1 or corner1
                 # A face painted like the wall behind it is a jog of that wall, however shallow.
-                painted = (colours is not None and near.wall_id in colours and back.wall_id in colours
-                           and np.linalg.norm(colours[near.wall_id] - colours[back.wall_id])
-                           < config.protrusion_flush_colour)
+                painted = apart is not None and apart < config.protrusion_flush_colour
                 if config.protrusion_flush_depth_m > 0 and step <= config.protrusion_flush_depth_m and not painted:
                     flush0, flush1 = _flush_corner(near, walls, config.protrusion_flush_gap_m,
                                                    (point_ends or {}).get(near.wall_id))
@@ -451,6 +448,13 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
                     found.add(side.wall_id)
             break
     return found
+
+
+def _colour_apart(near: Wall, back: Wall, colours: dict[int, np.ndarray] | None) -> float | None:
+    """How far apart the two walls' mean colours are (CIELAB, 8-bit units), or None if one is unknown."""
+    if colours is None or near.wall_id not in colours or back.wall_id not in colours:
+        return None
+    return float(np.linalg.norm(colours[near.wall_id] - colours[back.wall_id]))
 
 
 def _between(side: Wall, near: Wall, back: Wall, gap: float) -> bool:

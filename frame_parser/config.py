@@ -326,6 +326,15 @@ class FarFloorConfig:
     """An opening's wall must be this likely to be read there (its depth against the dropout ramp) ..."""
     opening_read_share: float = 0.2
     """... and its band read less than this share as often as that."""
+    opening_side_px: int = 20
+    """Failing that, columns where the wall is read up to ``opening_side_height_m`` less than
+    ``opening_read_share`` as often as in this many columns either side of them are an opening
+    too (ours; 0 = off)."""
+    opening_side_height_m: float = 1.5
+    """... over the rows from the floor's end up to this height at the wall, m ..."""
+    opening_side_share: float = 0.1
+    """... where the wall must be read at least this often beside them (a column's rows are
+    many: a share this low still tells a wall from an opening)."""
     opening_band_px: int = 4
     """The next room's floor colour from this many rows above the floor's last reading, px."""
     opening_grow: int = 2

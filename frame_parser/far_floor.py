@@ -172,7 +172,7 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     openings = None
     if config.through_openings and reliable_m is not None:
         columns, stop_rows, length, openings = _through_openings(
-            columns, stop_rows, length, last_blocked, read, floor, on_floor, top, index, intrinsics, frame, walls,
+            columns, stop_rows, length, last_blocked, depth_m, floor, on_floor, top, index, intrinsics, frame, walls,
             config, (reliable_m[0], reliable_m[1], far_m), np.cos(np.radians(grazing_deg)))
     if not len(columns):
         return nothing
@@ -323,7 +323,7 @@ def _floor_depth(rays_m: np.ndarray, frame: ManhattanFrame) -> np.ndarray:
 
 
 def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray, last_blocked: np.ndarray,
-                      read: np.ndarray, floor: np.ndarray, on_floor: np.ndarray, top: np.ndarray,
+                      depth_m: np.ndarray, floor: np.ndarray, on_floor: np.ndarray, top: np.ndarray,
                       index: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: WallSet,
                       config: FarFloorConfig, range_m: tuple[float, float, float], cos_grazing: float
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
@@ -341,14 +341,19 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
     sensor would read it (certainly within its reliable range, less and less over its dropout
     ramp: ``range_m`` = (nearest reading, ramp start, farthest reading), m; never where met more obliquely than
     the grazing angle, ``cos_grazing`` its cosine) and it would be read at least
-    ``opening_read_chance`` of the time.
+    ``opening_read_chance`` of the time. Failing that, with ``opening_side_px``, the columns
+    where the wall is read up to a door's height far less often than beside them are an
+    opening (:func:`_seen_through`): the wall's foot may lie past the range while its upper
+    part is read.
+    ``depth_m``: (H, W) the depth image, m (0: no reading).
     ``last_blocked``: (W,) each column's row above that run, -1 where none.
     Returns ``columns, stop_rows, length`` with them, and the openings: (H, W) float32, each
     opening column's unread pixels from the floor's end up to the wall's readings over it (the
     lintel: ``end_rows`` read rows) hold the depth where the floor ends, less ``opening_rel``
     of it (0 elsewhere), or None.
     """
-    h, w = read.shape
+    h, w = depth_m.shape
+    read = depth_m > 0
     observed = [wall for wall in walls.observed if not wall.far and wall.segments_m]
     floor_end = last_blocked + 1  # the topmost row of each column's floor run
     candidates = np.flatnonzero((top > 0) & (last_blocked >= config.opening_band_px))
@@ -365,7 +370,8 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
     # ... and the chance the sensor reads the wall there (its depth against the dropout ramp).
     rays_m = _rays_m(candidates, floor_end[candidates] - 0.5, intrinsics, frame)
     read_chance = np.zeros(len(candidates))
-    for wall in observed:
+    wall_of = np.full(len(candidates), -1)
+    for j, wall in enumerate(observed):
         a, p = wall.axis, wall.position_m
         with np.errstate(invalid="ignore", divide="ignore"):
             beyond = points_m[:, a] * np.sign(p) / abs(p) - 1.0
@@ -377,23 +383,33 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
         chance = np.clip((range_m[2] - depth) / max(range_m[2] - range_m[1], 1e-6), 0.0, 1.0)
         chance[depth < range_m[0]] = 0.0  # nearer than the sensor reads
         chance[np.abs(rays_m[:, a]) < cos_grazing * np.linalg.norm(rays_m, axis=1)] = 0.0  # met too obliquely
-        read_chance = np.where(reached & (along >= lo) & (along <= hi), np.maximum(read_chance, chance), read_chance)
+        crossed = reached & (along >= lo) & (along <= hi) & (chance > read_chance)
+        read_chance[crossed], wall_of[crossed] = chance[crossed], j
     through = read_chance > 0
-    candidates, read_chance = candidates[through], read_chance[through]
+    candidates, read_chance, wall_of = candidates[through], read_chance[through], wall_of[through]
     if len(candidates) < config.min_columns:
         return columns, stop_rows, length, None
     other = read & ~floor
     breaks = np.flatnonzero(np.diff(candidates) > config.opening_gap_px) + 1
     openings = np.zeros((h, w), np.float32)
     new_columns, new_stops = [], []
-    for piece, chance in zip(np.split(candidates, breaks), np.split(read_chance, breaks)):
-        if len(piece) < config.min_columns or chance.mean() < config.opening_read_chance:
-            continue  # too narrow; or the wall is too far for its missing readings to say much
-        band = np.zeros((h, w), bool)
+    for piece, chance, piece_walls in zip(np.split(candidates, breaks), np.split(read_chance, breaks),
+                                          np.split(wall_of, breaks)):
+        if len(piece) < config.min_columns:
+            continue  # too narrow
         band_rows = floor_end[piece][None, :] - 1 - np.arange(config.opening_band_px)[:, None]
+        # Too far for its missing readings to say much, or read about as often as the wall would be.
+        if (chance.mean() < config.opening_read_chance
+                or read[band_rows, piece[None, :]].mean() > config.opening_read_share * chance.mean()):
+            if config.opening_side_px <= 0:
+                continue
+            wall = observed[int(np.bincount(piece_walls).argmax())]
+            piece = _seen_through(piece, floor_end, depth_m, wall, intrinsics, frame, config)
+            if not len(piece):
+                continue
+            band_rows = floor_end[piece][None, :] - 1 - np.arange(config.opening_band_px)[:, None]
+        band = np.zeros((h, w), bool)
         band[band_rows, np.broadcast_to(piece, band_rows.shape)] = True
-        if read[band].mean() > config.opening_read_share * chance.mean():
-            continue  # read about as often as the wall would be: the wall is there
         band &= ~read
         c0, c1 = max(piece[0] - config.window_px, 0), min(piece[-1] + config.window_px + 1, w)
         r1 = int(floor_end[piece].max())
@@ -436,6 +452,53 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
     all_stops = np.concatenate([stop_rows[keep], replaced_stops])[order]
     all_lengths = np.concatenate([length[keep], top[replaced] - replaced_stops - 1])[order]
     return all_columns[order], all_stops, all_lengths, openings
+
+
+def _seen_through(piece: np.ndarray, floor_end: np.ndarray, depth_m: np.ndarray, wall: Wall,
+                  intrinsics: CameraIntrinsics, frame: ManhattanFrame, config: FarFloorConfig) -> np.ndarray:
+    """The columns of ``piece`` where ``wall`` is read far less often than beside them: a doorway
+    whose foot the sensor does not read (the wall's foot past the range, its upper part within).
+
+    Over the rows from each column's floor end up to ``opening_side_height_m`` above the floor
+    (at the wall's distance), the share of pixels read on the wall's plane (within
+    ``opening_rel`` of its distance; readings in front of it, furniture, do not count) in the
+    ``opening_side_px`` columns either side of the piece is how often the sensor reads the wall
+    there; it must be at least ``opening_side_share``, and a column of the piece read on the
+    plane less than ``opening_read_share`` as often as that looks through the wall. Returns
+    those columns, or none when fewer than ``min_columns``."""
+    h, w = depth_m.shape
+    a, p = wall.axis, wall.position_m
+    edge = _rays_m(np.array([piece[0], piece[-1]], np.float64), floor_end[[piece[0], piece[-1]]] - 0.5,
+                   intrinsics, frame)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = p / edge[:, a]
+    if not np.all(np.isfinite(z) & (z > 0)):
+        return piece[:0]
+    rows_up = int(config.opening_side_height_m * intrinsics.fy / z.max())
+
+    def shares(cols: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        rows = ends[None, :] - 1 - np.arange(rows_up)[:, None]  # (rows_up, n)
+        inside = rows >= 0
+        rows = np.maximum(rows, 0)
+        c = np.broadcast_to(cols, rows.shape)
+        depth = depth_m[rows, c]
+        at = (_rays_m(c.ravel().astype(np.float64), rows.ravel() + 0.5, intrinsics, frame)[:, a]
+              * depth.ravel()).reshape(rows.shape) * np.sign(p)
+        on = inside & (depth > 0) & (np.abs(at - abs(p)) <= config.opening_rel * abs(p))
+        counted = inside & ((depth <= 0) | (at > abs(p) * (1.0 - config.opening_rel)))
+        return on.sum(axis=0), counted.sum(axis=0)
+
+    left = np.arange(max(piece[0] - config.opening_side_px, 0), piece[0])
+    right = np.arange(piece[-1] + 1, min(piece[-1] + 1 + config.opening_side_px, w))
+    on_l, n_l = shares(left, np.full(len(left), floor_end[piece[0]]))
+    on_r, n_r = shares(right, np.full(len(right), floor_end[piece[-1]]))
+    counted = n_l.sum() + n_r.sum()
+    if counted < config.min_columns or (on_l.sum() + on_r.sum()) < config.opening_side_share * counted:
+        return piece[:0]
+    side = (on_l.sum() + on_r.sum()) / counted
+    on, n = shares(piece, floor_end[piece])
+    through = piece[(n > 0) & (on <= config.opening_read_share * side * n)]
+    return through if len(through) >= config.min_columns else piece[:0]
 
 
 def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig

@@ -175,6 +175,34 @@ def test_the_next_rooms_wall_is_found_through_a_doorway_over_its_own_floor():
     assert np.mean(before.layout_labels[back] == 10) > 0.8
 
 
+def test_a_doorway_is_seen_where_the_wall_is_read_beside_it_and_not_in_it():
+    # The near wall at 4.2 m, read as the sensor's dropout ramp (4-4.5 m) would read it: its foot,
+    # farthest from the pitched camera, a fifth of the time. There the dropout model cannot tell
+    # a doorway's unread pixels from the wall's (their chance is below opening_read_chance); the
+    # wall read up to 1.5 m beside the doorway and never in it can.
+    frame, truth = _doorway_room(near_m=4.2)
+    rng = np.random.default_rng(5)
+    depth = frame.depth_m.copy()
+    chance = np.clip((4.5 - depth) / 0.5, 0.0, 1.0)
+    depth[(truth == 10) & (rng.random(depth.shape) > chance)] = 0.0
+    frame = RGBDFrame(frame.rgb, depth, frame.intrinsics)
+    near = truth == 10
+    assert 0.2 < (depth[near] > 0).mean() < 0.8
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    assert any(w.far and abs(abs(w.position_m) - 7.0) < 0.07 * 7.0 for w in parse.walls.walls)
+    back = truth == 11
+    back_wall = np.bincount(parse.layout_labels[back]).argmax()
+    assert back_wall >= 10 and parse.walls.walls[back_wall - 10].far
+    assert np.mean(parse.layout_labels[back] == back_wall) > 0.8
+    openings = parse.far_floor.openings
+    assert openings is not None and np.mean((openings > 0)[near]) < 0.01  # the wall beside it is no opening
+
+    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_side_px=0))
+    before = parse_frame(frame, off, SensorConfig())
+    assert not any(w.far and abs(abs(w.position_m) - 7.0) < 0.5 for w in before.walls.walls)
+
+
 def _stepped_end(step_x_m=0.1, back_y_m=9.5, box_m=None, seed=4):
     """The corridor of :func:`_corridor` whose end wall steps back: y = 8 left of x =
     ``step_x_m``, y = ``back_y_m`` right of it (and the step's face between), all beyond the

@@ -322,6 +322,12 @@ class FarFloorConfig:
     """... or beyond it by at most this fraction (the next room's floor read past the doorway)."""
     opening_margin_m: float = 0.5
     """... and where its ray crosses the wall within this of the wall's observed extent, m."""
+    opening_at_reading: bool = True
+    """Where the run of floor-like pixels ends on no wall, the floor's topmost reading may end
+    on one: the next room's floor, read past the threshold, took this floor's colour model and
+    the run went on over it (ours)."""
+    opening_reading_rel: float = 0.15
+    """... read past the wall's plane by at most this fraction of its distance."""
     opening_read_chance: float = 0.3
     """An opening's wall must be this likely to be read there (its depth against the dropout ramp) ..."""
     opening_read_share: float = 0.2

@@ -336,7 +336,10 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
     the run goes on up over pixels that look like *it* (a colour model from the
     ``opening_band_px`` rows above the floor's end, per opening, rebuilt ``opening_grow`` times
     from the run it gave) and ends where the next room's wall stands. Such runs replace the
-    columns' runs over the near floor's colour, which stopped at the threshold.
+    columns' runs over the near floor's colour, which stopped at the threshold. With
+    ``opening_at_reading``, a column whose run ends on no wall is tried again from its topmost
+    floor reading, up to ``opening_reading_rel`` past a wall's plane: the next room's floor, read
+    past the threshold, joined the floor's colour model and the run went on over part of it.
     The wall is not there when its band is read less than ``opening_read_share`` as often as the
     sensor would read it (certainly within its reliable range, less and less over its dropout
     ramp: ``range_m`` = (nearest reading, ramp start, farthest reading), m; never where met more obliquely than
@@ -356,35 +359,26 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
     read = depth_m > 0
     observed = [wall for wall in walls.observed if not wall.far and wall.segments_m]
     floor_end = last_blocked + 1  # the topmost row of each column's floor run
-    candidates = np.flatnonzero((top > 0) & (last_blocked >= config.opening_band_px))
-    if not observed or not len(candidates):
+    if not observed:
         return columns, stop_rows, length, None
-    # The band above the floor's end must be unread (the wall is not there).
-    band_rows = floor_end[candidates][None, :] - 1 - np.arange(config.opening_band_px)[:, None]
-    open_band = (~read[band_rows, candidates[None, :]]).mean(axis=0) >= 1.0 - config.end_floor_share
-    candidates = candidates[open_band]
-    # Where the floor ends (x, y on it; NaN where the ray does not point down) ...
-    end_rays_m = _rays_m(candidates, floor_end[candidates] + 0.5, intrinsics, frame)
-    end_t = _floor_depth(end_rays_m, frame)
-    points_m = end_rays_m[:, :2] * np.where(np.isfinite(end_t), end_t, np.nan)[:, None]
-    # ... and the chance the sensor reads the wall there (its depth against the dropout ramp).
-    rays_m = _rays_m(candidates, floor_end[candidates] - 0.5, intrinsics, frame)
-    read_chance = np.zeros(len(candidates))
-    wall_of = np.full(len(candidates), -1)
-    for j, wall in enumerate(observed):
-        a, p = wall.axis, wall.position_m
-        with np.errstate(invalid="ignore", divide="ignore"):
-            beyond = points_m[:, a] * np.sign(p) / abs(p) - 1.0
-            reached = (beyond >= -config.opening_rel) & (beyond <= config.opening_beyond_rel)
-            along = points_m[:, 1 - a] * p / points_m[:, a]  # where the ray crosses the wall
-            depth = p / rays_m[:, a]
-        lo = min(s for s, _ in wall.segments_m) - config.opening_margin_m
-        hi = max(e for _, e in wall.segments_m) + config.opening_margin_m
-        chance = np.clip((range_m[2] - depth) / max(range_m[2] - range_m[1], 1e-6), 0.0, 1.0)
-        chance[depth < range_m[0]] = 0.0  # nearer than the sensor reads
-        chance[np.abs(rays_m[:, a]) < cos_grazing * np.linalg.norm(rays_m, axis=1)] = 0.0  # met too obliquely
-        crossed = reached & (along >= lo) & (along <= hi) & (chance > read_chance)
-        read_chance[crossed], wall_of[crossed] = chance[crossed], j
+    candidates = np.flatnonzero((top > 0) & (last_blocked >= config.opening_band_px))
+    read_chance, wall_of = _wall_at_floor_end(candidates, floor_end[candidates], read, intrinsics, frame, observed,
+                                              config, range_m, cos_grazing, config.opening_beyond_rel)
+    if config.opening_at_reading:
+        # The next room's floor read just past the threshold can take this floor's colour model
+        # too, and the run of floor-like pixels go on over it: where that run's end is on no wall,
+        # the floor's topmost reading may be.
+        missed = np.setdiff1d(np.flatnonzero(top >= config.opening_band_px), candidates[read_chance > 0])
+        chance_at, wall_at = _wall_at_floor_end(missed, top[missed], read, intrinsics, frame, observed, config,
+                                                range_m, cos_grazing, config.opening_reading_rel)
+        at = chance_at > 0
+        floor_end = floor_end.copy()
+        floor_end[missed[at]] = top[missed[at]]
+        keep = ~np.isin(candidates, missed[at])
+        order = np.argsort(np.concatenate([candidates[keep], missed[at]]), kind="stable")
+        candidates = np.concatenate([candidates[keep], missed[at]])[order]
+        read_chance = np.concatenate([read_chance[keep], chance_at[at]])[order]
+        wall_of = np.concatenate([wall_of[keep], wall_at[at]])[order]
     through = read_chance > 0
     candidates, read_chance, wall_of = candidates[through], read_chance[through], wall_of[through]
     if len(candidates) < config.min_columns:
@@ -452,6 +446,46 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
     all_stops = np.concatenate([stop_rows[keep], replaced_stops])[order]
     all_lengths = np.concatenate([length[keep], top[replaced] - replaced_stops - 1])[order]
     return all_columns[order], all_stops, all_lengths, openings
+
+
+def _wall_at_floor_end(columns: np.ndarray, ends: np.ndarray, read: np.ndarray, intrinsics: CameraIntrinsics,
+                       frame: ManhattanFrame, observed: list[Wall], config: FarFloorConfig,
+                       range_m: tuple[float, float, float], cos_grazing: float, beyond_rel: float
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """For image columns whose floor ends at rows ``ends`` (its topmost row): the chance the sensor
+    reads the observed wall whose plane the floor ends on there, and that wall's index in
+    ``observed`` (see :func:`_through_openings`). A column whose ``opening_band_px`` rows above
+    the end are read more than ``end_floor_share`` of the time, or whose floor ends on no wall
+    (within ``opening_rel`` before its plane, ``beyond_rel`` of its distance past it, and
+    ``opening_margin_m`` of its extent), has chance 0 and wall -1."""
+    read_chance = np.zeros(len(columns))
+    wall_of = np.full(len(columns), -1)
+    if not len(columns):
+        return read_chance, wall_of
+    # The band above the floor's end must be unread (the wall is not there).
+    band_rows = ends[None, :] - 1 - np.arange(config.opening_band_px)[:, None]
+    open_band = (~read[band_rows, columns[None, :]]).mean(axis=0) >= 1.0 - config.end_floor_share
+    # Where the floor ends (x, y on it; NaN where the ray does not point down) ...
+    end_rays_m = _rays_m(columns, ends + 0.5, intrinsics, frame)
+    end_t = _floor_depth(end_rays_m, frame)
+    points_m = end_rays_m[:, :2] * np.where(np.isfinite(end_t), end_t, np.nan)[:, None]
+    # ... and the chance the sensor reads the wall there (its depth against the dropout ramp).
+    rays_m = _rays_m(columns, ends - 0.5, intrinsics, frame)
+    for j, wall in enumerate(observed):
+        a, p = wall.axis, wall.position_m
+        with np.errstate(invalid="ignore", divide="ignore"):
+            beyond = points_m[:, a] * np.sign(p) / abs(p) - 1.0
+            reached = (beyond >= -config.opening_rel) & (beyond <= beyond_rel)
+            along = points_m[:, 1 - a] * p / points_m[:, a]  # where the ray crosses the wall
+            depth = p / rays_m[:, a]
+        lo = min(s for s, _ in wall.segments_m) - config.opening_margin_m
+        hi = max(e for _, e in wall.segments_m) + config.opening_margin_m
+        chance = np.clip((range_m[2] - depth) / max(range_m[2] - range_m[1], 1e-6), 0.0, 1.0)
+        chance[depth < range_m[0]] = 0.0  # nearer than the sensor reads
+        chance[np.abs(rays_m[:, a]) < cos_grazing * np.linalg.norm(rays_m, axis=1)] = 0.0  # met too obliquely
+        crossed = open_band & reached & (along >= lo) & (along <= hi) & (chance > read_chance)
+        read_chance[crossed], wall_of[crossed] = chance[crossed], j
+    return read_chance, wall_of
 
 
 def _seen_through(piece: np.ndarray, floor_end: np.ndarray, depth_m: np.ndarray, wall: Wall,

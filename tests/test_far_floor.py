@@ -120,12 +120,13 @@ def test_a_wall_the_sensor_missed_in_range_is_found_where_the_floor_readings_end
     assert all(s0 > 4.5 for w in before.walls.walls if w.far and w.axis == 0 for s0, _ in w.segments_m)
 
 
-def _doorway_room(near_m=4.1, back_m=7.0, door_x_m=(-0.5, 0.4), door_height_m=2.0):
+def _doorway_room(near_m=4.1, back_m=7.0, door_x_m=(-0.5, 0.4), door_height_m=2.0, next_floor_read=0.0):
     """The camera of :func:`_corridor` facing a wall y = ``near_m`` (sides x = -1.6 and 1.6) with a
     doorway ``door_x_m`` wide and ``door_height_m`` high; through it, the next room: a floor of
     another colour, its back wall y = ``back_m`` beyond the range, its sides x = -3 and 3.
     Depth only within 4.5 m, and none from the next room's floor (a dark carpet: none of it is
-    read, so its colour is nowhere among the floor's readings). Returns the frame and the true
+    read, so its colour is nowhere among the floor's readings; ``next_floor_read``: this share of
+    it within the range is read, on the floor's plane like the rest). Returns the frame and the true
     label per pixel (1 floor, 10: the near wall, 11: the back wall, 12: other walls)."""
     k, rays_m = _rays()
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -149,7 +150,8 @@ def _doorway_room(near_m=4.1, back_m=7.0, door_x_m=(-0.5, 0.4), door_height_m=2.
     rgb = np.where(((truth == 1) & through)[..., None], np.array([90, 95, 110], float), rgb)  # the next room's floor
     rgb = np.where((truth == 11)[..., None], np.array([60, 70, 90], float), rgb)
     rgb = rgb * (0.85 + 0.15 * rng.random(truth.shape))[..., None]
-    read = np.where((depth <= 4.5) & ~((truth == 1) & through), depth, 0.0).astype(np.float32)
+    next_floor = (truth == 1) & through & (rng.random(truth.shape) >= next_floor_read)
+    read = np.where((depth <= 4.5) & ~next_floor, depth, 0.0).astype(np.float32)
     return RGBDFrame(np.clip(rgb, 0, 255).astype(np.uint8), read, k), truth
 
 
@@ -199,6 +201,24 @@ def test_a_doorway_is_seen_where_the_wall_is_read_beside_it_and_not_in_it():
     assert openings is not None and np.mean((openings > 0)[near]) < 0.01  # the wall beside it is no opening
 
     off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_side_px=0))
+    before = parse_frame(frame, off, SensorConfig())
+    assert not any(w.far and abs(abs(w.position_m) - 7.0) < 0.5 for w in before.walls.walls)
+
+
+def test_a_doorway_is_seen_from_the_floors_last_reading_when_the_next_rooms_floor_was_read_too():
+    # A third of the next room's floor within the range is read, on the floor's plane: its colour
+    # joins the floor's colour model, and the run of floor-like pixels goes on over it and ends
+    # part-way, on no wall. The floor's topmost reading, just past the threshold, is on the wall.
+    frame, truth = _doorway_room(near_m=4.0, next_floor_read=0.3)
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    assert any(w.far and abs(abs(w.position_m) - 7.0) < 0.07 * 7.0 for w in parse.walls.walls)
+    back = truth == 11
+    back_wall = np.bincount(parse.layout_labels[back]).argmax()
+    assert back_wall >= 10 and parse.walls.walls[back_wall - 10].far
+    assert np.mean(parse.layout_labels[back] == back_wall) > 0.8
+
+    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_at_reading=False))
     before = parse_frame(frame, off, SensorConfig())
     assert not any(w.far and abs(abs(w.position_m) - 7.0) < 0.5 for w in before.walls.walls)
 

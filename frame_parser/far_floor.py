@@ -237,16 +237,7 @@ def _faces(points: np.ndarray, columns: np.ndarray, stop_rows: np.ndarray, depth
     rows, cols, point, height = _runs_up(points, columns, stop_rows, depth_m, read, rays_z, camera_height_m, reach)
     keep = np.ones(len(depth_m), bool)
     if config.face_colour > 0 and len(rows):
-        lab = cv2.cvtColor(np.ascontiguousarray(rgb[rows, cols][:, None]), cv2.COLOR_RGB2LAB)[:, 0].astype(np.float64)
-        low = (height >= config.face_low_m[0]) & (height <= config.face_low_m[1])
-        high = (height >= config.face_high_m[0]) & (height <= config.face_high_m[1])
-        n = len(depth_m)
-        n_low, n_high = np.bincount(point[low], minlength=n), np.bincount(point[high], minlength=n)
-        mean_low = (np.stack([np.bincount(point[low], lab[low, c], n) for c in range(3)], 1)
-                    / np.maximum(n_low, 1)[:, None])
-        mean_high = (np.stack([np.bincount(point[high], lab[high, c], n) for c in range(3)], 1)
-                     / np.maximum(n_high, 1)[:, None])
-        keep = ~((n_low > 0) & (n_high > 0) & (np.linalg.norm(mean_low - mean_high, axis=1) > config.face_colour))
+        keep = ~_colour_changes(rows, cols, point, height, rgb, len(depth_m), config)
         walls_of = point_wall[points]
         before = np.bincount(walls_of, minlength=point_wall.max() + 1)
         after = np.bincount(walls_of[keep[points]], minlength=len(before))
@@ -258,6 +249,22 @@ def _faces(points: np.ndarray, columns: np.ndarray, stop_rows: np.ndarray, depth
     out = np.full(read.shape, -1, np.int32)
     out[rows[shown], cols[shown]] = point[shown]
     return out
+
+
+def _colour_changes(rows: np.ndarray, cols: np.ndarray, point: np.ndarray, height: np.ndarray, rgb: np.ndarray,
+                    n: int, config: FarFloorConfig) -> np.ndarray:
+    """(n,) bool: the points whose unread pixels above them (:func:`_runs_up`'s ``rows, cols,
+    point, height``) change colour going up -- the mean CIELAB colour ``face_low_m`` above the
+    floor against that within ``face_high_m``, more than ``face_colour`` apart; a point with
+    pixels in one band only does not."""
+    lab = cv2.cvtColor(np.ascontiguousarray(rgb[rows, cols][:, None]), cv2.COLOR_RGB2LAB)[:, 0].astype(np.float64)
+    low = (height >= config.face_low_m[0]) & (height <= config.face_low_m[1])
+    high = (height >= config.face_high_m[0]) & (height <= config.face_high_m[1])
+    n_low, n_high = np.bincount(point[low], minlength=n), np.bincount(point[high], minlength=n)
+    mean_low = np.stack([np.bincount(point[low], lab[low, c], n) for c in range(3)], 1) / np.maximum(n_low, 1)[:, None]
+    mean_high = (np.stack([np.bincount(point[high], lab[high, c], n) for c in range(3)], 1)
+                 / np.maximum(n_high, 1)[:, None])
+    return (n_low > 0) & (n_high > 0) & (np.linalg.norm(mean_low - mean_high, axis=1) > config.face_colour)
 
 
 def _runs_up(points: np.ndarray, columns: np.ndarray, stop_rows: np.ndarray, depth_m: np.ndarray,

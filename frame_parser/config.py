@@ -229,6 +229,11 @@ class WallsConfig:
     same paint, a jog of that wall (ours; 0 = no colour test)."""
     protrusion_flush_gap_m: float = 0.25
     """... meeting it within this of the end and of the plane's depth, m."""
+    protrusion_cut_colour: float = 10.0
+    """An end out of view (cut by the image's side, its side face cut, a hidden corner) does not
+    count for a plane coloured within this (CIELAB) of the wall behind: the same paint under the
+    same light, a jog, whose end out of view is none; furniture differs by 19 or more in our
+    renders (ours; 0 = off)."""
     side_face_bins: float = 1.0
     """A side face of furniture may run this many ``bin_m`` beyond it and the wall behind (its
     seen stretch ends at its end bins' outer edges; ours, 0 = ``protrusion_gap_m`` only)."""

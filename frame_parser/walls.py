@@ -435,6 +435,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
                     flush0, flush1 = _flush_corner(near, walls, config.protrusion_flush_gap_m,
                                                    (point_ends or {}).get(near.wall_id))
                     side0, side1 = side0 or flush0, side1 or flush1
+                if apart is not None and apart < config.protrusion_cut_colour:
+                    cut0 = cut1 = side0 = side1 = False  # the same paint: a jog, whose end out of view is none
                 left, right = left or (right and (cut0 or side0)), right or (left and (cut1 or side1))
             if not (left and right):
                 continue

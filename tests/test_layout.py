@@ -403,6 +403,15 @@ def test_tall_furniture_cut_by_the_image_border_needs_the_wall_behind_on_one_sid
     assert protrusions(one_side, WallsConfig(protrusion_edge_floor_m=-1.0), at_border={0: (False, True)}) == set()
     nowhere = _cabinet_scene(0.6, back_segments=((-2.0, -1.0),))  # the wall behind shows at neither end
     assert protrusions(nowhere, config, at_border={0: (True, True)}) == set()
+    # Coloured like the wall behind under the same light (4 apart, CIELAB), it is that wall's jog, whose end
+    # out of view is no end; a grey cabinet 19 apart is still furniture.
+    wall_colour = np.array([180.0, 130.0, 135.0])
+    jog = {0: wall_colour + [4.0, 0.0, 0.0], 1: wall_colour}
+    cabinet = {0: wall_colour - [19.0, 0.0, 0.0], 1: wall_colour}
+    assert protrusions(one_side, config, at_border={0: (False, True)}, colours=jog) == set()
+    assert protrusions(one_side, config, at_border={0: (False, True)}, colours=cabinet) == {0, 2}
+    assert protrusions(one_side, dataclasses.replace(config, protrusion_cut_colour=0.0), at_border={0: (False, True)},
+                       colours=jog) == {0, 2}
 
 
 def test_tall_furniture_whose_side_face_the_image_border_cuts_is_furniture():

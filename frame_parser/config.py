@@ -168,6 +168,9 @@ class WallsConfig:
     side_cut_top_m: float = 0.9
     """... unless its topmost pixels lie at the image's side and reach this high: the image's
     side bounds it (ours; 0 = off), m."""
+    bottom_cut_height: bool = True
+    """A wall the image's bottom cuts need not show ``min_height_m`` of itself: it goes on below
+    the view (a wall beside the camera; ours)."""
     min_width_m: float = 0.06
     """Horizontal extent of a wall's points, m (door jambs, 10-20 cm deep, are walls too; seen
     at a slant and at the image's edge, less of them shows)."""

@@ -196,7 +196,9 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             # The image's side, not the wall, bounds its top (ours); its bottom too when the image's
             # bottom cuts it.
             z1, spans = max(z1, config.min_top_m), spans or bool(mask[-3:].any())
-        if z1 < config.min_top_m or (z1 - z0 < config.min_height_m and not spans):
+        # The image's bottom cutting it, its height goes on below the view (a wall beside the camera; ours).
+        cut_below = config.bottom_cut_height and bool(mask[-3:].any())
+        if z1 < config.min_top_m or (z1 - z0 < config.min_height_m and not spans and not cut_below):
             continue
         if free_top_fraction(mask, depth_m, points_at, rotation, axis, position, config) > config.max_free_top_fraction:
             continue

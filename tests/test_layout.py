@@ -687,3 +687,59 @@ def test_a_partition_wider_and_farther_before_its_wall_is_furniture_when_coloure
     assert protrusions([wider, back], config, colours={0: navy, 1: white}) == set()
     farther = dataclasses.replace(back, position_m=3.7, segments_m=((-3.0, -1.6), (1.6, 3.0)))
     assert protrusions([partition, farther], config, colours={0: navy, 1: white}) == set()
+
+
+def _wall_beside_camera(near_m=0.9, pitch_deg=20.0):
+    """A camera 1.4 m above the floor pitched down ``pitch_deg``, facing y: a room's back wall
+    y = 4 and side wall x = -1.5 left; right, a door's jamb beside the camera: its wall y =
+    ``near_m`` from x = 0.15 to 0.5 (the image's bottom cuts it; of its height only 0.5-1.27 m is
+    read, the rows above unread, a glossy band), the reveal x = 0.5 and the next wall y =
+    ``near_m`` + 0.2 beyond. Returns the frame and the true label per pixel (1 floor, 10 the
+    jamb's wall, 11 the back wall, 12 other walls)."""
+    k = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    t = np.radians(pitch_deg)
+    camera_from_manhattan = np.array([[1.0, 0.0, 0.0], [0.0, -np.sin(t), np.cos(t)],
+                                      [0.0, -np.cos(t), -np.sin(t)]]).T
+    x_n, y_n = k.normalized_grid()
+    rays_m = np.stack([x_n, y_n, np.ones_like(x_n)], -1) @ camera_from_manhattan
+    with np.errstate(divide="ignore", invalid="ignore"):
+        floor = np.where(rays_m[..., 2] < 0, 1.4 / -rays_m[..., 2], np.inf)
+        near = np.where(rays_m[..., 1] > 0, near_m / rays_m[..., 1], np.inf)
+        near = np.where((near * rays_m[..., 0] > 0.15) & (near * rays_m[..., 0] < 0.5), near, np.inf)
+        reveal = np.where(rays_m[..., 0] > 0, 0.5 / rays_m[..., 0], np.inf)
+        reveal = np.where((reveal * rays_m[..., 1] > near_m) & (reveal * rays_m[..., 1] < near_m + 0.2), reveal, np.inf)
+        beyond = np.where(rays_m[..., 1] > 0, (near_m + 0.2) / rays_m[..., 1], np.inf)
+        beyond = np.where(beyond * rays_m[..., 0] > 0.5, beyond, np.inf)
+        back = np.where(rays_m[..., 1] > 0, 4.0 / rays_m[..., 1], np.inf)
+        side = np.where(rays_m[..., 0] < 0, -1.5 / rays_m[..., 0], np.inf)
+    hits = np.stack([floor, near, back, side, reveal, beyond])
+    which = np.argmin(hits, axis=0)
+    depth = hits.min(axis=0)
+    truth = np.array([1, 10, 11, 12, 12, 12])[which]
+    rng = np.random.default_rng(6)
+    colours = np.array([(150, 95, 50), (170, 160, 150), (150, 150, 160), (160, 150, 150), (165, 155, 150),
+                        (170, 160, 150)], float)
+    rgb = colours[which] * (0.85 + 0.15 * rng.random(which.shape))[..., None]
+    read = np.where(depth <= 4.5, depth, 0.0).astype(np.float32)
+    height = 1.4 + depth * rays_m[..., 2]
+    read[(truth == 10) & (height > 1.27)] = 0.0
+    return RGBDFrame(np.clip(rgb, 0, 255).astype(np.uint8), read, k), truth
+
+
+def test_a_wall_beside_the_camera_cut_by_the_images_bottom_is_a_wall_however_little_of_it_shows():
+    import dataclasses
+
+    from frame_parser.config import SensorConfig
+
+    frame, truth = _wall_beside_camera()
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    near = truth == 10
+    assert near.mean() > 0.1
+    observed = [w for w in parse.walls.observed if not w.far and abs(abs(w.position_m) - 0.9) < 0.05]
+    assert observed
+    assert np.mean(parse.layout_labels[near] == 10 + observed[0].wall_id) > 0.9
+
+    off = dataclasses.replace(config, walls=dataclasses.replace(config.walls, bottom_cut_height=False))
+    before = parse_frame(frame, off, SensorConfig())
+    assert not [w for w in before.walls.observed if not w.far and abs(abs(w.position_m) - 0.9) < 0.05]

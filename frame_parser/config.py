@@ -142,6 +142,12 @@ class ManhattanConfig:
     """Fewest pixels of a candidate wall, as a fraction of the image."""
     align_deg: float = 8.0
     """A plane supports a rotation when its normal is within this of one of its axes, degrees."""
+    narrow_align_deg: float = 20.0
+    """A vertical plane this near a wall axis is on it when its points lie within
+    ``narrow_residual_m`` of the axis-aligned plane (a door's reveal seen at a slant, its fitted
+    normal poorly fixed across the strip; ours; at most ``align_deg`` = off), degrees ..."""
+    narrow_residual_m: float = 0.03
+    """... in 90 % of its points, m."""
     rotation_score: str = "support"
     """'count' (the paper: how many planes align with the rotation's axes; their pixels break ties) or
     'support' (ours: how many pixels those planes hold; the count breaks ties). A curtain's folds are

@@ -145,6 +145,9 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     along = normals @ rotation  # (P, 3): components along the Manhattan axes
     axis = np.argmax(np.abs(along), axis=1)
     plane_axis = np.where(np.max(np.abs(along), axis=1) > cos_align, axis, AXIS_NONE).astype(np.int8)
+    if config.narrow_align_deg > config.align_deg:
+        plane_axis = _narrow_walls(plane_axis, along, rotation, points_image_c, sampled_depth, sampled_labels,
+                                   sin_wall, config)
 
     ceiling, ceiling_height = -1, None
     for k in np.argsort(-sizes):
@@ -157,6 +160,33 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     backdrop = np.array([points_m[:, 0].min(), points_m[:, 0].max(), points_m[:, 1].min(), points_m[:, 1].max()])
     return ManhattanFrame(True, "", floor, up, rotation, float(camera_height), ceiling, ceiling_height, plane_axis,
                           candidates, backdrop)
+
+
+def _narrow_walls(plane_axis: np.ndarray, along: np.ndarray, rotation: np.ndarray, points_image_c: np.ndarray,
+                  depth_m: np.ndarray, labels: np.ndarray, sin_wall: float, config: ManhattanConfig) -> np.ndarray:
+    """``plane_axis`` with narrow vertical planes a little off an axis given that axis (ours).
+
+    A door's reveal seen at a slant is a strip a few centimetres across in the image; its
+    fitted normal is poorly fixed across the strip and lands 9-20 degrees off the wall axis it
+    lies on, beyond ``align_deg``. A vertical plane (within ``sin_wall`` of horizontal, its sine)
+    within ``narrow_align_deg`` of a wall axis whose points (``points_image_c`` every 2nd pixel,
+    with ``depth_m`` and ``labels`` sampled alike) lie within ``narrow_residual_m`` of the
+    axis-aligned plane through their median, in 90 % of them, is on that axis. A door's leaf
+    turned as far is wider: its points stray farther."""
+    out = plane_axis.copy()
+    cos_narrow = np.cos(np.radians(config.narrow_align_deg))
+    for k in np.flatnonzero(plane_axis == AXIS_NONE):
+        horizontal = np.abs(along[k, :2])
+        a = int(np.argmax(horizontal))
+        if abs(along[k, 2]) >= sin_wall or horizontal[a] < cos_narrow:
+            continue
+        points_m = _points_where(points_image_c, depth_m, labels, int(k)) @ rotation
+        if len(points_m) < 10:
+            continue
+        residual = np.abs(points_m[:, a] - np.median(points_m[:, a]))
+        if np.percentile(residual, 90) <= config.narrow_residual_m:
+            out[k] = a
+    return out
 
 
 def rotation_from(up_c: np.ndarray, wall_normal_c: np.ndarray) -> np.ndarray:

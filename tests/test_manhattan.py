@@ -54,3 +54,37 @@ def test_the_rotation_with_the_most_pixels_wins_over_the_one_with_the_most_plane
     # The paper's count: seven planes (the six folds and the floor) against two (the wall and the floor).
     by_count = find_manhattan_frame(depth_m, intrinsics, planes, dataclasses.replace(config, rotation_score="count"))
     assert abs(by_count.camera_from_manhattan[:, 0] @ np.array([0.0, 0.0, -1.0])) < 0.95  # the folds' rotation
+
+
+def test_a_narrow_strip_a_little_off_a_wall_axis_is_on_it_and_a_door_leaf_turned_as_far_is_not():
+    from frame_parser.manhattan import AXIS_NONE, _narrow_walls
+
+    # Manhattan = camera axes here. Plane 0: a door's reveal, its points within 1 cm of x = 2 over
+    # 0.12 m, its fitted normal 14 degrees off x. Plane 1: a door's leaf turned 14 degrees, its
+    # points along it over 0.8 m. Plane 2: a strip 30 degrees off.
+    h, w = 8, 30
+    labels = np.repeat(np.array([0] * 10 + [1] * 10 + [2] * 10)[None, :], h, axis=0)
+    rng = np.random.default_rng(0)
+    points = np.zeros((h, w, 3))
+    along = np.linspace(0.0, 1.0, 10)
+    points[:, :10, 0] = 2.0 + 0.01 * rng.uniform(-1, 1, (h, 10))
+    points[:, :10, 1] = 0.12 * along
+    t = np.radians(14.0)
+    points[:, 10:20, 0] = 2.0 + 0.8 * along * np.sin(t)
+    points[:, 10:20, 1] = 0.8 * along * np.cos(t)
+    points[:, 20:, 0] = 3.0 + 0.005 * rng.uniform(-1, 1, (h, 10))
+    points[:, 20:, 1] = 0.1 * along
+    points[..., 2] = np.linspace(-1.0, 1.0, h)[:, None]
+    depth = np.ones((h, w))
+    normal = lambda deg: np.array([np.cos(np.radians(deg)), np.sin(np.radians(deg)), 0.0])  # noqa: E731
+    along_axes = np.stack([normal(14.0), normal(14.0), normal(30.0)])
+    plane_axis = np.full(3, AXIS_NONE, np.int8)
+    config = ManhattanConfig(narrow_align_deg=20.0)
+    out = _narrow_walls(plane_axis, along_axes, np.eye(3), points, depth, labels, np.sin(np.radians(10.0)), config)
+    assert out.tolist() == [0, AXIS_NONE, AXIS_NONE]
+    wide = _narrow_walls(plane_axis, along_axes, np.eye(3), points, depth, labels, np.sin(np.radians(10.0)),
+                         ManhattanConfig(narrow_align_deg=35.0))
+    assert wide.tolist() == [0, AXIS_NONE, 0]  # within 35 degrees the 30-degree strip is on x too
+    off = _narrow_walls(plane_axis, along_axes, np.eye(3), points, depth, labels, np.sin(np.radians(10.0)),
+                        ManhattanConfig(narrow_align_deg=8.0))
+    assert off.tolist() == [AXIS_NONE] * 3  # no plane left off the axes lies within 8 degrees of one

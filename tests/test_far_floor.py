@@ -177,6 +177,15 @@ def test_the_next_rooms_wall_is_found_through_a_doorway_over_its_own_floor():
     assert np.mean(before.layout_labels[back] == 10) > 0.8
 
 
+def _sees_the_next_rooms_back_wall(parse, truth):
+    """The next room's back wall of :func:`_doorway_room` (7 m) is a far wall, labelling its pixels."""
+    assert any(w.far and abs(abs(w.position_m) - 7.0) < 0.07 * 7.0 for w in parse.walls.walls)
+    back = truth == 11
+    back_wall = np.bincount(parse.layout_labels[back]).argmax()
+    assert back_wall >= 10 and parse.walls.walls[back_wall - 10].far
+    assert np.mean(parse.layout_labels[back] == back_wall) > 0.8
+
+
 def test_a_doorway_is_seen_where_the_wall_is_read_beside_it_and_not_in_it():
     # The near wall at 4.2 m, read as the sensor's dropout ramp (4-4.5 m) would read it: its foot,
     # farthest from the pitched camera, a fifth of the time. There the dropout model cannot tell
@@ -192,11 +201,7 @@ def test_a_doorway_is_seen_where_the_wall_is_read_beside_it_and_not_in_it():
     assert 0.2 < (depth[near] > 0).mean() < 0.8
     config = ParserConfig()
     parse = parse_frame(frame, config, SensorConfig())
-    assert any(w.far and abs(abs(w.position_m) - 7.0) < 0.07 * 7.0 for w in parse.walls.walls)
-    back = truth == 11
-    back_wall = np.bincount(parse.layout_labels[back]).argmax()
-    assert back_wall >= 10 and parse.walls.walls[back_wall - 10].far
-    assert np.mean(parse.layout_labels[back] == back_wall) > 0.8
+    _sees_the_next_rooms_back_wall(parse, truth)
     openings = parse.far_floor.openings
     assert openings is not None and np.mean((openings > 0)[near]) < 0.01  # the wall beside it is no opening
 
@@ -212,11 +217,7 @@ def test_a_doorway_is_seen_from_the_floors_last_reading_when_the_next_rooms_floo
     frame, truth = _doorway_room(near_m=4.0, next_floor_read=0.3)
     config = ParserConfig()
     parse = parse_frame(frame, config, SensorConfig())
-    assert any(w.far and abs(abs(w.position_m) - 7.0) < 0.07 * 7.0 for w in parse.walls.walls)
-    back = truth == 11
-    back_wall = np.bincount(parse.layout_labels[back]).argmax()
-    assert back_wall >= 10 and parse.walls.walls[back_wall - 10].far
-    assert np.mean(parse.layout_labels[back] == back_wall) > 0.8
+    _sees_the_next_rooms_back_wall(parse, truth)
 
     off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_at_reading=False))
     before = parse_frame(frame, off, SensorConfig())

@@ -56,3 +56,26 @@ def test_layout_accuracy_floor(tmp_path, spec_name):
     assert summary["frames"] == 8
     assert summary["pixel_accuracy_mean"] >= accuracy_floor
     assert summary["fully_correct"] >= fully_correct_floor
+
+
+def test_the_error_list_names_every_wall_the_count_calls_wrong(tmp_path):
+    # benchmarks/parse_errors.py: one line per wrong wall; as many as eval-frames counts, view by view.
+    import importlib.util
+
+    spec_path = Path(__file__).resolve().parents[1] / "benchmarks" / "parse_errors.py"
+    module_spec = importlib.util.spec_from_file_location("parse_errors", spec_path)
+    parse_errors = importlib.util.module_from_spec(module_spec)
+    module_spec.loader.exec_module(parse_errors)
+    spec, seed = parse_synthetic(str(SPECS / "office_corridor.toml"))
+    config = dataclasses.replace(Config(), simulation=dataclasses.replace(SimulationConfig(), frames=8,
+                                                                          views="random"))
+    write_simulation(SyntheticSource(spec, config, seed, "office_corridor"), tmp_path / "sim_1")
+    for frame in open_source(tmp_path / "sim_1"):
+        write_parse(parse_frame(frame, config.parser, config.sensor),
+                    tmp_path / "parse_1" / "frames" / frame_name(frame.index))
+    frames = evaluate_frames(tmp_path / "parse_1", tmp_path / "sim_1")["frames"]
+    listed = parse_errors.wrong_walls(tmp_path / "sim_1", tmp_path / "parse_1")
+    assert sum(f["wall_errors"] for f in frames) > 0  # the set has wrong walls to list
+    for f in frames:
+        assert sum(1 for w in listed if w["view"] == f["index"]) == f["wall_errors"]
+    assert all(w["right"] < 0.8 and w["cover"] >= 0.02 and w["kind"] != "?" for w in listed)

@@ -350,6 +350,14 @@ class FarFloorConfig:
     """Failing that, columns where the wall is read up to ``opening_side_height_m`` less than
     ``opening_read_share`` as often as in this many columns either side of them are an opening
     too (ours; 0 = off)."""
+    opening_flanked_m: tuple[float, float] = (0.5, 2.5)
+    """... and so are columns the dropout model gives the wall no chance of being read in, where
+    the floor ends in a gap this wide between two of the wall's observed segments: the wall is
+    read either side of a doorway in it (ours; (0, 0) = off). Such an opening needs what
+    shows above the floor's end there to differ from the wall's colour by ...
+    """
+    opening_flanked_colour: float = 15.0
+    """... more than this (mean CIELAB; under a window the sensor does not reach it is the wall)."""
     opening_side_height_m: float = 1.5
     """... over the rows from the floor's end up to this height at the wall, m ..."""
     opening_side_share: float = 0.1
@@ -358,6 +366,11 @@ class FarFloorConfig:
     opening_band_px: int = 4
     """The next room's floor colour from this many rows above the floor's last reading, px."""
     opening_grow: int = 2
+    opening_max_gap_px: int = 16
+    """A run over the next room's floor goes on over fewer rows unlike it than this (its colour
+    model, from ``opening_band_px`` rows, may have seen one shade of its planks; 0 = off), px ..."""
+    opening_stretch_px: int = 8
+    """... between stretches of rows like it at least this long (not a chair's seat), px."""
     """The colour model is rebuilt this many times from the run it gave (the floor's shading)."""
     opening_gap_px: int = 3
     """Doorway columns this far apart are one opening (one colour model), px."""

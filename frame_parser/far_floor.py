@@ -173,7 +173,7 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     if config.through_openings and reliable_m is not None:
         columns, stop_rows, length, openings = _through_openings(
             columns, stop_rows, length, last_blocked, depth_m, floor, on_floor, top, index, intrinsics, frame, walls,
-            config, (reliable_m[0], reliable_m[1], far_m), np.cos(np.radians(grazing_deg)))
+            config, rgb, (reliable_m[0], reliable_m[1], far_m), np.cos(np.radians(grazing_deg)))
     if not len(columns):
         return nothing
     # The boundary point: where the run's top pixel's ray meets the floor, beyond the sensor's range.
@@ -288,8 +288,12 @@ def _runs_up(points: np.ndarray, columns: np.ndarray, stop_rows: np.ndarray, dep
 
 
 def _run_ends(free: np.ndarray, read: np.ndarray, top: np.ndarray, config: FarFloorConfig,
-              short_runs: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              short_runs: bool, long_gaps: tuple[int, int] = (0, 0)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Each column's run of ``free`` pixels up from its topmost floor reading ``top``, and its end.
+
+    The run goes on over fewer than ``config.max_gap_px`` rows that are not free, and with
+    ``long_gaps`` = (gap, stretch) over fewer than ``gap`` rows between two stretches of free
+    rows ``stretch`` long or more (planks of two shades, not a chair's seat over the floor).
 
     Returns the columns whose run ends on something unread that is not floor (a wall beyond the
     range), not on a reading, with the ``end_rows`` above its end staying so; each one's stop row
@@ -301,6 +305,9 @@ def _run_ends(free: np.ndarray, read: np.ndarray, top: np.ndarray, config: FarFl
     if config.max_gap_px > 0:  # a dark plank or a grout line on the floor does not end it
         kernel = np.ones((config.max_gap_px + 1, 1), np.uint8)
         free = cv2.morphologyEx(free.astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool) | free
+    if long_gaps[0] > 0:
+        stretches = cv2.morphologyEx(free.astype(np.uint8), cv2.MORPH_OPEN, np.ones((long_gaps[1], 1), np.uint8))
+        free = cv2.morphologyEx(stretches, cv2.MORPH_CLOSE, np.ones((long_gaps[0] + 1, 1), np.uint8)).astype(bool) | free
     blocked = ~free & (rows < top[None, :])
     # The lowest blocked row above the floor's top ends the run; the run is the rows between.
     last_blocked = np.where(blocked.any(axis=0), h - 1 - np.argmax(blocked[::-1], axis=0), -1)
@@ -329,11 +336,17 @@ def _floor_depth(rays_m: np.ndarray, frame: ManhattanFrame) -> np.ndarray:
         return np.where(rays_m[:, 2] < -1e-6, frame.camera_height_m / -rays_m[:, 2], np.inf)
 
 
+FLANKED_CHANCE = 1e-3
+"""The read chance given a wall past the range where it is read either side of a doorway-wide
+gap (``opening_flanked_m``): above 0, so the columns are tried, and below any
+``opening_read_chance``, so they must pass :func:`_seen_through`'s test against the sides."""
+
+
 def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray, last_blocked: np.ndarray,
                       depth_m: np.ndarray, floor: np.ndarray, on_floor: np.ndarray, top: np.ndarray,
                       index: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: WallSet,
-                      config: FarFloorConfig, range_m: tuple[float, float, float], cos_grazing: float
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+                      config: FarFloorConfig, rgb: np.ndarray, range_m: tuple[float, float, float],
+                      cos_grazing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
     """The floor through a doorway: the next room's floor, in its own colour (ours).
 
     A column whose floor (its readings, or unread pixels of its colour) ends on an observed wall's
@@ -354,7 +367,12 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
     ``opening_read_chance`` of the time. Failing that, with ``opening_side_px``, the columns
     where the wall is read up to a door's height far less often than beside them are an
     opening (:func:`_seen_through`): the wall's foot may lie past the range while its upper
-    part is read.
+    part is read. Where the model gives the wall no chance at all (past the range), columns
+    whose floor ends in a doorway-wide gap between two of the wall's segments
+    (``opening_flanked_m``) are an opening when what shows above the floor's end there differs
+    in colour from the wall's foot beside them (:func:`_unlike_wall`). The last run over the
+    next room's floor goes on over long gaps between long stretches (``opening_max_gap_px``,
+    ``opening_stretch_px``: boards of another shade).
     ``depth_m``: (H, W) the depth image, m (0: no reading).
     ``last_blocked``: (W,) each column's row above that run, -1 where none.
     Returns ``columns, stop_rows, length`` with them, and the openings: (H, W) float32, each
@@ -391,6 +409,8 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
     if len(candidates) < config.min_columns:
         return columns, stop_rows, length, None
     other = read & ~floor
+    # The next room's floor, modelled from a few rows, may be planks of several shades.
+    long_gaps = (config.opening_max_gap_px, config.opening_stretch_px)
     breaks = np.flatnonzero(np.diff(candidates) > config.opening_gap_px) + 1
     openings = np.zeros((h, w), np.float32)
     new_columns, new_stops = [], []
@@ -405,7 +425,11 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
             if config.opening_side_px <= 0:
                 continue
             wall = observed[int(np.bincount(piece_walls).argmax())]
-            piece = _seen_through(piece, floor_end, depth_m, wall, intrinsics, frame, config)
+            if np.mean(chance == FLANKED_CHANCE) >= 0.5:
+                if not _unlike_wall(piece, floor_end, rgb, config):
+                    continue
+            else:
+                piece = _seen_through(piece, floor_end, depth_m, wall, intrinsics, frame, config)
             if not len(piece):
                 continue
             band_rows = floor_end[piece][None, :] - 1 - np.arange(config.opening_band_px)[:, None]
@@ -417,15 +441,17 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
         piece_top = np.full(w, -1)
         piece_top[piece] = floor_end[piece]
         cols = stops = np.zeros(0, np.int64)
-        for _ in range(1 + config.opening_grow):
+        for grown in range(1 + config.opening_grow):
             # The next room's floor's colour against everything read that is not the floor, looked
             # up over the opening's columns only; then again from the run it gave (the floor's
-            # shading changes along it).
+            # shading changes along it). Only the last run goes on over long gaps: a model
+            # grown from a run over a wrong one would take the wall too.
             ratio = likeness_table(index, band, other, config.bins)
             looks = np.zeros((h, w), bool)
             looks[:r1, c0:c1] = (cv2.blur(ratio[index[:r1, c0:c1]], (config.window_px, config.window_px))
                                  > config.likeness)
-            cols, stops, _, _ = _run_ends(on_floor | (~read & looks), read, piece_top, config, True)
+            cols, stops, _, _ = _run_ends(on_floor | (~read & looks), read, piece_top, config, True,
+                                          long_gaps if grown == config.opening_grow else (0, 0))
             band = np.zeros((h, w), bool)
             for column, stop in zip(cols, stops):
                 band[stop + 1:floor_end[column], column] = True
@@ -488,11 +514,50 @@ def _wall_at_floor_end(columns: np.ndarray, ends: np.ndarray, read: np.ndarray, 
         lo = min(s for s, _ in wall.segments_m) - config.opening_margin_m
         hi = max(e for _, e in wall.segments_m) + config.opening_margin_m
         chance = np.clip((range_m[2] - depth) / max(range_m[2] - range_m[1], 1e-6), 0.0, 1.0)
+        if config.opening_flanked_m[1] > 0:
+            # Past the range, but read either side of a doorway-wide gap: a chance, if a small one.
+            chance[(chance <= 0) & _in_flanked_gap(along, wall.segments_m, config.opening_flanked_m)] = FLANKED_CHANCE
         chance[depth < range_m[0]] = 0.0  # nearer than the sensor reads
         chance[np.abs(rays_m[:, a]) < cos_grazing * np.linalg.norm(rays_m, axis=1)] = 0.0  # met too obliquely
         crossed = open_band & reached & (along >= lo) & (along <= hi) & (chance > read_chance)
         read_chance[crossed], wall_of[crossed] = chance[crossed], j
     return read_chance, wall_of
+
+
+def _in_flanked_gap(along: np.ndarray, segments_m: tuple[tuple[float, float], ...],
+                    width_m: tuple[float, float]) -> np.ndarray:
+    """Whether each position ``along`` a wall lies in a gap between two of its ``segments_m``
+    (sorted, disjoint) that is ``width_m`` = (least, most) wide, m: a doorway read either side."""
+    inside = np.zeros(len(along), bool)
+    ends = sorted(segments_m)
+    for (_, gap_start), (gap_end, _) in zip(ends[:-1], ends[1:]):
+        if width_m[0] <= gap_end - gap_start <= width_m[1]:
+            inside |= (along >= gap_start) & (along <= gap_end)
+    return inside
+
+
+def _unlike_wall(piece: np.ndarray, floor_end: np.ndarray, rgb: np.ndarray, config: FarFloorConfig) -> bool:
+    """Whether what shows right above the floor's end in the columns ``piece`` (its
+    ``opening_band_px`` rows) differs in colour from what shows above it in the
+    ``opening_side_px`` columns either side (the wall's foot beside a doorway): mean CIELAB more
+    than ``opening_flanked_colour`` apart, on each side that has ``min_columns`` such columns.
+    Through a doorway it is the next room's floor; under a window whose sill the sensor does
+    not reach, the wall itself. (The wall's read pixels will not do: shading darkens its foot.)"""
+    h, w = rgb.shape[:2]
+
+    def band_lab(cols: np.ndarray) -> np.ndarray:
+        cols = cols[floor_end[cols] >= config.opening_band_px]
+        if len(cols) < config.min_columns:
+            return np.full(3, np.nan)
+        rows = floor_end[cols][None, :] - 1 - np.arange(config.opening_band_px)[:, None]
+        pixels = rgb[rows.ravel(), np.broadcast_to(cols, rows.shape).ravel()]
+        return cv2.cvtColor(np.ascontiguousarray(pixels[:, None]), cv2.COLOR_RGB2LAB)[:, 0].astype(np.float64).mean(0)
+
+    inside = band_lab(piece)
+    sides = [band_lab(np.arange(max(piece[0] - config.opening_side_px, 0), piece[0])),
+             band_lab(np.arange(piece[-1] + 1, min(piece[-1] + 1 + config.opening_side_px, w)))]
+    apart = [np.linalg.norm(inside - side) for side in sides if np.all(np.isfinite(side))]
+    return bool(apart) and np.all(np.isfinite(inside)) and min(apart) > config.opening_flanked_colour
 
 
 def _seen_through(piece: np.ndarray, floor_end: np.ndarray, depth_m: np.ndarray, wall: Wall,

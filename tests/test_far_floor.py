@@ -120,13 +120,15 @@ def test_a_wall_the_sensor_missed_in_range_is_found_where_the_floor_readings_end
     assert all(s0 > 4.5 for w in before.walls.walls if w.far and w.axis == 0 for s0, _ in w.segments_m)
 
 
-def _doorway_room(near_m=4.1, back_m=7.0, door_x_m=(-0.5, 0.4), door_height_m=2.0, next_floor_read=0.0):
+def _doorway_room(near_m=4.1, back_m=7.0, door_x_m=(-0.5, 0.4), door_height_m=2.0, next_floor_read=0.0,
+                  shade_m=None):
     """The camera of :func:`_corridor` facing a wall y = ``near_m`` (sides x = -1.6 and 1.6) with a
     doorway ``door_x_m`` wide and ``door_height_m`` high; through it, the next room: a floor of
     another colour, its back wall y = ``back_m`` beyond the range, its sides x = -3 and 3.
     Depth only within 4.5 m, and none from the next room's floor (a dark carpet: none of it is
     read, so its colour is nowhere among the floor's readings; ``next_floor_read``: this share of
-    it within the range is read, on the floor's plane like the rest). Returns the frame and the true
+    it within the range is read, on the floor's plane like the rest; ``shade_m`` (y0, y1): the next
+    room's floor is boards of a brown, a darker shade between these, m). Returns the frame and the true
     label per pixel (1 floor, 10: the near wall, 11: the back wall, 12: other walls)."""
     k, rays_m = _rays()
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -148,6 +150,12 @@ def _doorway_room(near_m=4.1, back_m=7.0, door_x_m=(-0.5, 0.4), door_height_m=2.
     rng = np.random.default_rng(3)
     rgb = np.where((truth == 1)[..., None], np.array([150, 95, 50], float), np.array([150, 150, 160], float))
     rgb = np.where(((truth == 1) & through)[..., None], np.array([90, 95, 110], float), rgb)  # the next room's floor
+    if shade_m is not None:
+        with np.errstate(invalid="ignore"):
+            y_m = floor_t * rays_m[..., 1]
+        rgb = np.where(((truth == 1) & through)[..., None], np.array([100, 80, 60], float), rgb)
+        darker = (truth == 1) & through & (y_m > shade_m[0]) & (y_m < shade_m[1])
+        rgb = np.where(darker[..., None], np.array([50, 40, 28], float), rgb)
     rgb = np.where((truth == 11)[..., None], np.array([60, 70, 90], float), rgb)
     rgb = rgb * (0.85 + 0.15 * rng.random(truth.shape))[..., None]
     next_floor = (truth == 1) & through & (rng.random(truth.shape) >= next_floor_read)
@@ -220,6 +228,61 @@ def test_a_doorway_is_seen_from_the_floors_last_reading_when_the_next_rooms_floo
     _sees_the_next_rooms_back_wall(parse, truth)
 
     off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_at_reading=False))
+    before = parse_frame(frame, off, SensorConfig())
+    assert not any(w.far and abs(abs(w.position_m) - 7.0) < 0.5 for w in before.walls.walls)
+
+
+def test_a_doorway_is_seen_where_the_wall_past_the_range_is_read_either_side_of_it():
+    # The near wall at 4.6 m: the pitched camera reads only its upper part (depth under 4.5 m
+    # from 1.4 m up), never its foot, so the dropout model gives the doorway's foot no chance
+    # of a reading to miss. The wall is read either side of a gap a doorway wide, though, and
+    # what shows above the floor's end in the gap is no colour of the wall's foot beside it.
+    frame, truth = _doorway_room(near_m=4.6, door_height_m=2.6)
+    assert not (frame.depth_m[truth == 10] > 0).all() and (frame.depth_m[truth == 10] > 0).any()
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    _sees_the_next_rooms_back_wall(parse, truth)
+    near = [w for w in parse.walls.observed if w.axis == 1 and abs(abs(w.position_m) - 4.6) < 0.2]
+    assert near and len(near[0].segments_m) == 2  # read either side of the doorway
+
+    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_flanked_m=(0.0, 0.0)))
+    before = parse_frame(frame, off, SensorConfig())
+    assert not any(w.far and abs(abs(w.position_m) - 7.0) < 0.5 for w in before.walls.walls)
+
+
+def test_a_window_in_a_wall_past_the_range_is_no_opening():
+    # The same wall, its gap a window from 1.0 m up: above the floor's end in the gap shows the
+    # wall's own foot, the colour beside it.
+    frame, truth = _doorway_room(near_m=4.6, door_height_m=2.6)
+    k, rays_m = _rays()
+    t = 4.6 / np.where(rays_m[..., 1] > 0, rays_m[..., 1], np.nan)
+    low = (truth != 10) & (t * rays_m[..., 2] + HEIGHT_M < 1.0) & (np.abs(t * rays_m[..., 0]) < 1.6)
+    low &= (t * rays_m[..., 2] + HEIGHT_M > 0.0)
+    wall_foot = frame.rgb[(truth == 10) & (t * rays_m[..., 2] + HEIGHT_M < 1.0)].mean(axis=0)
+    rgb = frame.rgb.copy()
+    rgb[low] = wall_foot.astype(np.uint8)
+    depth = frame.depth_m.copy()
+    depth[low] = 0.0
+    frame = RGBDFrame(rgb, depth, k)
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    assert not any(w.far and abs(abs(w.position_m) - 7.0) < 0.5 for w in parse.walls.walls)
+
+    # Without the colour test the window's gap is taken for a doorway.
+    blind = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_flanked_colour=-1.0))
+    assert parse_frame(frame, blind, SensorConfig()).far_floor.openings is not None
+
+
+def test_the_next_rooms_floor_is_followed_over_boards_of_another_shade():
+    # The colour model of the next room's floor comes from the few rows above the threshold: one
+    # shade of its boards. Its run goes on over boards of another shade (12 rows) between two
+    # stretches of the first.
+    frame, truth = _doorway_room(shade_m=(4.6, 5.0))
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    _sees_the_next_rooms_back_wall(parse, truth)
+
+    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_max_gap_px=0))
     before = parse_frame(frame, off, SensorConfig())
     assert not any(w.far and abs(abs(w.position_m) - 7.0) < 0.5 for w in before.walls.walls)
 

@@ -409,8 +409,6 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
     if len(candidates) < config.min_columns:
         return columns, stop_rows, length, None
     other = read & ~floor
-    # The next room's floor, modelled from a few rows, may be planks of several shades.
-    long_gaps = (config.opening_max_gap_px, config.opening_stretch_px)
     breaks = np.flatnonzero(np.diff(candidates) > config.opening_gap_px) + 1
     openings = np.zeros((h, w), np.float32)
     new_columns, new_stops = [], []
@@ -433,31 +431,7 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
             if not len(piece):
                 continue
             band_rows = floor_end[piece][None, :] - 1 - np.arange(config.opening_band_px)[:, None]
-        band = np.zeros((h, w), bool)
-        band[band_rows, np.broadcast_to(piece, band_rows.shape)] = True
-        band &= ~read
-        c0, c1 = max(piece[0] - config.window_px, 0), min(piece[-1] + config.window_px + 1, w)
-        r1 = int(floor_end[piece].max())
-        piece_top = np.full(w, -1)
-        piece_top[piece] = floor_end[piece]
-        cols = stops = np.zeros(0, np.int64)
-        for grown in range(1 + config.opening_grow):
-            # The next room's floor's colour against everything read that is not the floor, looked
-            # up over the opening's columns only; then again from the run it gave (the floor's
-            # shading changes along it). Only the last run goes on over long gaps: a model
-            # grown from a run over a wrong one would take the wall too.
-            ratio = likeness_table(index, band, other, config.bins)
-            looks = np.zeros((h, w), bool)
-            looks[:r1, c0:c1] = (cv2.blur(ratio[index[:r1, c0:c1]], (config.window_px, config.window_px))
-                                 > config.likeness)
-            cols, stops, _, _ = _run_ends(on_floor | (~read & looks), read, piece_top, config, True,
-                                          long_gaps if grown == config.opening_grow else (0, 0))
-            band = np.zeros((h, w), bool)
-            for column, stop in zip(cols, stops):
-                band[stop + 1:floor_end[column], column] = True
-            band &= ~read
-            if not band.any():
-                break
+        cols, stops = _next_floor_run(piece, floor_end, band_rows, read, on_floor, index, other, config)
         new_columns.append(cols)
         new_stops.append(stops)
         ends_depth = _floor_depth(_rays_m(piece, floor_end[piece] + 0.5, intrinsics, frame), frame)
@@ -471,14 +445,56 @@ def _through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.nda
     openings[read] = 0.0
     if not openings.any():
         openings = None
-    replaced = np.concatenate(new_columns)
-    replaced_stops = np.concatenate(new_stops)
+    columns, stop_rows, length = _replace_runs(columns, stop_rows, length, np.concatenate(new_columns),
+                                               np.concatenate(new_stops), top)
+    return columns, stop_rows, length, openings
+
+
+def _replace_runs(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray, replaced: np.ndarray,
+                  replaced_stops: np.ndarray, top: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The runs ``columns, stop_rows, length`` with those of the columns ``replaced`` (any of them
+    or not) replaced by runs up from ``top`` to ``replaced_stops``, sorted by column."""
     keep = ~np.isin(columns, replaced)
     all_columns = np.concatenate([columns[keep], replaced])
     order = np.argsort(all_columns, kind="stable")
     all_stops = np.concatenate([stop_rows[keep], replaced_stops])[order]
     all_lengths = np.concatenate([length[keep], top[replaced] - replaced_stops - 1])[order]
-    return all_columns[order], all_stops, all_lengths, openings
+    return all_columns[order], all_stops, all_lengths
+
+
+def _next_floor_run(piece: np.ndarray, floor_end: np.ndarray, band_rows: np.ndarray, read: np.ndarray,
+                    on_floor: np.ndarray, index: np.ndarray, other: np.ndarray, config: FarFloorConfig
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The run over the next room's floor up from ``floor_end`` (W,) in the columns ``piece``: a
+    colour model from the unread pixels ``band_rows`` (rows, len(piece)) against ``other``,
+    rebuilt ``opening_grow`` times from the run it gave (the floor's shading changes along it).
+    Only the last run goes on over long gaps (``opening_max_gap_px``, ``opening_stretch_px``):
+    a model grown from a run over a wrong one would take the wall too. Returns the columns
+    whose run ends on a wall and their stop rows (:func:`_run_ends`)."""
+    h, w = read.shape
+    band = np.zeros((h, w), bool)
+    band[band_rows, np.broadcast_to(piece, band_rows.shape)] = True
+    band &= ~read
+    c0, c1 = max(piece[0] - config.window_px, 0), min(piece[-1] + config.window_px + 1, w)
+    r1 = int(floor_end[piece].max())
+    piece_top = np.full(w, -1)
+    piece_top[piece] = floor_end[piece]
+    long_gaps = (config.opening_max_gap_px, config.opening_stretch_px)
+    cols = stops = np.zeros(0, np.int64)
+    for grown in range(1 + config.opening_grow):
+        ratio = likeness_table(index, band, other, config.bins)
+        looks = np.zeros((h, w), bool)
+        looks[:r1, c0:c1] = (cv2.blur(ratio[index[:r1, c0:c1]], (config.window_px, config.window_px))
+                             > config.likeness)
+        cols, stops, _, _ = _run_ends(on_floor | (~read & looks), read, piece_top, config, True,
+                                      long_gaps if grown == config.opening_grow else (0, 0))
+        band = np.zeros((h, w), bool)
+        for column, stop in zip(cols, stops):
+            band[stop + 1:floor_end[column], column] = True
+        band &= ~read
+        if not band.any():
+            break
+    return cols, stops
 
 
 def _wall_at_floor_end(columns: np.ndarray, ends: np.ndarray, read: np.ndarray, intrinsics: CameraIntrinsics,

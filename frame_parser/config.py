@@ -327,6 +327,10 @@ class FarFloorConfig:
     """A far wall's points split into segments at gaps wider than this fraction of its distance."""
     observed_rel: float = 0.04
     """A far wall this close to an observed or backdrop wall (fraction of its distance) is dropped."""
+    local_floor_rows: int = 8
+    """Where the floor is read to the range's end and its run stops there, it goes on in its own
+    colour: a model from this many rows of floor readings from its topmost one down, per stretch
+    of such columns (ours; 0 = off)."""
     through_openings: bool = True
     """Where the floor's readings reach an observed wall's plane with no reading of the wall above
     them -- a doorway -- the run goes on over the next room's floor in its own colour (ours)."""

@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 
 from frame_parser.config import FarFloorConfig
-from frame_parser.floor_colour import depth_to_floor, likeness_table, pixel_rays_m, run_ends
+from frame_parser.floor_colour import depth_to_floor, likeness_table, pixel_rays_m, replace_runs, run_ends
 from frame_parser.frame import CameraIntrinsics
 from frame_parser.manhattan import ManhattanFrame
 from frame_parser.walls import Wall, WallSet
@@ -127,21 +127,9 @@ def through_openings(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndar
     openings[read] = 0.0
     if not openings.any():
         openings = None
-    columns, stop_rows, length = _replace_runs(columns, stop_rows, length, np.concatenate(new_columns),
+    columns, stop_rows, length = replace_runs(columns, stop_rows, length, np.concatenate(new_columns),
                                                np.concatenate(new_stops), top)
     return columns, stop_rows, length, openings
-
-
-def _replace_runs(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray, replaced: np.ndarray,
-                  replaced_stops: np.ndarray, top: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The runs ``columns, stop_rows, length`` with those of the columns ``replaced`` (any of them
-    or not) replaced by runs up from ``top`` to ``replaced_stops``, sorted by column."""
-    keep = ~np.isin(columns, replaced)
-    all_columns = np.concatenate([columns[keep], replaced])
-    order = np.argsort(all_columns, kind="stable")
-    all_stops = np.concatenate([stop_rows[keep], replaced_stops])[order]
-    all_lengths = np.concatenate([length[keep], top[replaced] - replaced_stops - 1])[order]
-    return all_columns[order], all_stops, all_lengths
 
 
 def _next_floor_run(piece: np.ndarray, floor_end: np.ndarray, band_rows: np.ndarray, read: np.ndarray,

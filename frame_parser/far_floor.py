@@ -44,7 +44,8 @@ import numpy as np
 
 from frame_parser.config import FarFloorConfig
 from frame_parser.doorways import through_openings
-from frame_parser.floor_colour import colour_bins, depth_to_floor, floor_likeness, pixel_rays_m, run_ends
+from frame_parser.floor_colour import (colour_bins, depth_to_floor, floor_likeness, likeness_table, pixel_rays_m,
+                                       replace_runs, run_ends)
 from frame_parser.frame import CameraIntrinsics
 from frame_parser.manhattan import ManhattanFrame
 from frame_parser.planes import PlaneSet
@@ -146,6 +147,9 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
         columns, stop_rows, length, openings = through_openings(
             columns, stop_rows, length, last_blocked, depth_m, floor, on_floor, top, index, intrinsics, frame, walls,
             config, rgb, (reliable_m[0], reliable_m[1], far_m), np.cos(np.radians(grazing_deg)))
+    if config.local_floor_rows > 0 and reliable_m is not None:
+        columns, stop_rows, length = _local_floor(columns, stop_rows, length, top, free, likeness, read, floor, depth_m,
+                                                  index, other, config, reliable_m[1])
     if not len(columns):
         return nothing
     # The boundary point: where the run's top pixel's ray meets the floor, beyond the sensor's range.
@@ -180,6 +184,56 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     out_walls = WallSet(walls.walls + tuple(added), walls.labels) if added else walls
     return FarFloor(mask, face, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls, ~beyond, openings,
                     face_point, line_tolerances(points_m, config), point_wall)
+
+
+def _local_floor(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray, top: np.ndarray, free: np.ndarray,
+                 likeness: np.ndarray, read: np.ndarray, floor: np.ndarray, depth_m: np.ndarray, index: np.ndarray,
+                 other: np.ndarray, config: FarFloorConfig, reliable_far_m: float
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the floor is read to the range's end and its run stops there, it goes on in its own
+    colour (ours).
+
+    The floor's colour model is built from its farthest readings over the whole image; the
+    next room's floor read through a doorway up to the range's end, a colour the rest of the
+    floor lacks (boards where this room has carpet, and a wooden desk among what is not floor),
+    is then no floor-like colour, and its run stops at its last reading, so its far wall is
+    never found. For columns ``min_columns`` together whose topmost floor reading lies past
+    the reliable range (``reliable_far_m``) and whose run is shorter than ``min_run_px`` (after
+    the runs through doorways, :func:`frame_parser.doorways.through_openings`), a
+    model from the ``local_floor_rows`` rows of floor readings from there down, against
+    ``other``, joins ``free`` (this floor's colour goes on mattering: the next room's floor
+    past a strip of boards) for a new run -- unless those readings look like the floor to its
+    own model (``likeness`` (H, W), above ``config.likeness`` on average): then what stopped
+    the run is no floor, and the local model would only take it for one. Returns ``columns, stop_rows, length`` with those
+    runs replacing theirs (see :func:`frame_parser.floor_colour.run_ends`)."""
+    h, w = read.shape
+    short = columns[length < config.min_run_px]
+    at = short[depth_m[top[short], short] >= reliable_far_m]
+    new_columns, new_stops = [], []
+    for piece in np.split(at, np.flatnonzero(np.diff(at) > config.opening_gap_px) + 1):
+        if len(piece) < config.min_columns:
+            continue
+        rows = np.clip(top[piece][None, :] + np.arange(config.local_floor_rows)[:, None], 0, h - 1)
+        band = np.zeros((h, w), bool)
+        band[rows, np.broadcast_to(piece, rows.shape)] = True
+        band &= floor
+        if not band.any() or likeness[band].mean() > config.likeness:
+            continue  # a floor its own model knows
+        ratio = likeness_table(index, band, other, config.bins)
+        c0, c1 = max(piece[0] - config.window_px, 0), min(piece[-1] + config.window_px + 1, w)
+        r1 = int(top[piece].max())
+        looks = np.zeros((h, w), bool)
+        looks[:r1, c0:c1] = (cv2.blur(ratio[index[:r1, c0:c1]], (config.window_px, config.window_px))
+                             > config.likeness)
+        piece_top = np.full(w, -1)
+        piece_top[piece] = top[piece]
+        cols, stops, _, _ = run_ends(free | (~read & looks), read, piece_top, config, True)
+        longer = top[cols] - stops - 1 >= config.min_run_px
+        new_columns.append(cols[longer])
+        new_stops.append(stops[longer])
+    if not new_columns:
+        return columns, stop_rows, length
+    return replace_runs(columns, stop_rows, length, np.concatenate(new_columns), np.concatenate(new_stops), top)
 
 
 def line_tolerances(points_m: np.ndarray, config: FarFloorConfig) -> np.ndarray:

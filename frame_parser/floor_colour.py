@@ -98,3 +98,15 @@ def depth_to_floor(rays_m: np.ndarray, frame: ManhattanFrame) -> np.ndarray:
     (inf where a ray does not point down)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(rays_m[:, 2] < -1e-6, frame.camera_height_m / -rays_m[:, 2], np.inf)
+
+
+def replace_runs(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray, replaced: np.ndarray,
+                  replaced_stops: np.ndarray, top: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The runs ``columns, stop_rows, length`` with those of the columns ``replaced`` (any of them
+    or not) replaced by runs up from ``top`` to ``replaced_stops``, sorted by column."""
+    keep = ~np.isin(columns, replaced)
+    all_columns = np.concatenate([columns[keep], replaced])
+    order = np.argsort(all_columns, kind="stable")
+    all_stops = np.concatenate([stop_rows[keep], replaced_stops])[order]
+    all_lengths = np.concatenate([length[keep], top[replaced] - replaced_stops - 1])[order]
+    return all_columns[order], all_stops, all_lengths

@@ -77,6 +77,33 @@ def test_a_wall_beyond_the_range_is_found_where_the_floor_seen_in_colour_ends():
     assert np.mean(paper.layout_labels[floor_beyond] == 1) < 0.5
 
 
+def test_a_floor_read_to_the_ranges_end_goes_on_in_its_own_colour():
+    # From 3.9 m on the corridor's floor is boards, read up to the range's end; the floor's colour
+    # model, from all its far readings, hardly knows them, and a wooden dado on the left wall
+    # makes their colour something that is not floor. Their run stopped at their last reading.
+    frame, depth, truth = _corridor(floor_rgb=(110, 110, 125))
+    k, rays_m = _rays()
+    with np.errstate(invalid="ignore"):
+        y_m = depth * rays_m[..., 1]
+        z_m = depth * rays_m[..., 2] + HEIGHT_M
+    rng = np.random.default_rng(7)
+    boards = (0.85 + 0.15 * rng.random(truth.shape))[..., None] * np.array([150, 95, 50])
+    rgb = frame.rgb.copy()
+    paint = ((truth == 1) & (y_m > 3.9)) | ((truth == 10) & (z_m < 0.9) & (depth < 3.0))
+    rgb[paint] = boards[paint].astype(np.uint8)
+    frame = RGBDFrame(rgb, frame.depth_m, k)
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    far = [w for w in parse.walls.walls if w.far and w.axis == 1]
+    assert far and min(abs(abs(w.position_m) - END_WALL_M) for w in far) < 0.04 * END_WALL_M
+    end = truth == 12
+    assert np.mean(parse.layout_labels[end] == np.bincount(parse.layout_labels[end]).argmax()) > 0.8
+
+    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, local_floor_rows=0))
+    before = parse_frame(frame, off, SensorConfig())
+    assert not any(w.far and w.axis == 1 and abs(abs(w.position_m) - END_WALL_M) < 0.5 for w in before.walls.walls)
+
+
 def test_a_floor_coloured_like_its_walls_gives_no_far_floor():
     frame, _, _ = _corridor(floor_rgb=(150, 150, 160))
     parse = parse_frame(frame, ParserConfig(), SensorConfig())
@@ -227,7 +254,9 @@ def test_a_doorway_is_seen_from_the_floors_last_reading_when_the_next_rooms_floo
     parse = parse_frame(frame, config, SensorConfig())
     _sees_the_next_rooms_back_wall(parse, truth)
 
-    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_at_reading=False))
+    # (The next room's floor read to the range's end, going on in its own colour, finds that wall too.)
+    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_at_reading=False,
+                                                                    local_floor_rows=0))
     before = parse_frame(frame, off, SensorConfig())
     assert not any(w.far and abs(abs(w.position_m) - 7.0) < 0.5 for w in before.walls.walls)
 

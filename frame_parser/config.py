@@ -325,7 +325,7 @@ class FarFloorConfig:
     """... and never less than this, m."""
     max_gap_rel: float = 0.15
     """A far wall's points split into segments at gaps wider than this fraction of its distance."""
-    observed_rel: float = 0.04
+    observed_rel: float = 0.06
     """A far wall this close to an observed or backdrop wall (fraction of its distance) is dropped."""
     local_floor_rows: int = 8
     """Where the floor is read to the range's end and its run stops there, it goes on in its own

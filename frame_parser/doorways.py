@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 
 from frame_parser.config import FarFloorConfig
-from frame_parser.floor_colour import depth_to_floor, likeness_table, pixel_rays_m, replace_runs, run_ends
+from frame_parser.floor_colour import depth_to_floor, looks_like_near, pixel_rays_m, replace_runs, run_ends
 from frame_parser.frame import CameraIntrinsics
 from frame_parser.manhattan import ManhattanFrame
 from frame_parser.walls import Wall, WallSet
@@ -145,17 +145,13 @@ def _next_floor_run(piece: np.ndarray, floor_end: np.ndarray, band_rows: np.ndar
     band = np.zeros((h, w), bool)
     band[band_rows, np.broadcast_to(piece, band_rows.shape)] = True
     band &= ~read
-    c0, c1 = max(piece[0] - config.window_px, 0), min(piece[-1] + config.window_px + 1, w)
     r1 = int(floor_end[piece].max())
     piece_top = np.full(w, -1)
     piece_top[piece] = floor_end[piece]
     long_gaps = (config.opening_max_gap_px, config.opening_stretch_px)
     cols = stops = np.zeros(0, np.int64)
     for grown in range(1 + config.opening_grow):
-        ratio = likeness_table(index, band, other, config.bins)
-        looks = np.zeros((h, w), bool)
-        looks[:r1, c0:c1] = (cv2.blur(ratio[index[:r1, c0:c1]], (config.window_px, config.window_px))
-                             > config.likeness)
+        looks = looks_like_near(index, band, other, piece, r1, config)
         cols, stops, _, _ = run_ends(on_floor | (~read & looks), read, piece_top, config, True,
                                       long_gaps if grown == config.opening_grow else (0, 0))
         band = np.zeros((h, w), bool)

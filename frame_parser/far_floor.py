@@ -44,7 +44,7 @@ import numpy as np
 
 from frame_parser.config import FarFloorConfig
 from frame_parser.doorways import through_openings
-from frame_parser.floor_colour import (colour_bins, depth_to_floor, floor_likeness, likeness_table, pixel_rays_m,
+from frame_parser.floor_colour import (colour_bins, depth_to_floor, floor_likeness, looks_like_near, pixel_rays_m,
                                        replace_runs, run_ends)
 from frame_parser.frame import CameraIntrinsics
 from frame_parser.manhattan import ManhattanFrame
@@ -219,12 +219,7 @@ def _local_floor(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray,
         band &= floor
         if not band.any() or likeness[band].mean() > config.likeness:
             continue  # a floor its own model knows
-        ratio = likeness_table(index, band, other, config.bins)
-        c0, c1 = max(piece[0] - config.window_px, 0), min(piece[-1] + config.window_px + 1, w)
-        r1 = int(top[piece].max())
-        looks = np.zeros((h, w), bool)
-        looks[:r1, c0:c1] = (cv2.blur(ratio[index[:r1, c0:c1]], (config.window_px, config.window_px))
-                             > config.likeness)
+        looks = looks_like_near(index, band, other, piece, int(top[piece].max()), config)
         piece_top = np.full(w, -1)
         piece_top[piece] = top[piece]
         cols, stops, _, _ = run_ends(free | (~read & looks), read, piece_top, config, True)

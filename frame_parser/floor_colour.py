@@ -50,6 +50,20 @@ def likeness_table(index: np.ndarray, floor: np.ndarray, other: np.ndarray, bins
     return (h_floor / (h_floor + h_other + 1.0 / size)).astype(np.float32)
 
 
+def looks_like_near(index: np.ndarray, model: np.ndarray, other: np.ndarray, columns: np.ndarray, below_row: int,
+                    config: FarFloorConfig) -> np.ndarray:
+    """(H, W) bool: the pixels above ``below_row`` within ``window_px`` of the sorted ``columns``
+    whose colour, smoothed over ``window_px``, looks like the pixels ``model`` against ``other``
+    (:func:`likeness_table` over ``config.likeness``); False elsewhere."""
+    h, w = index.shape
+    ratio = likeness_table(index, model, other, config.bins)
+    c0, c1 = max(columns[0] - config.window_px, 0), min(columns[-1] + config.window_px + 1, w)
+    looks = np.zeros((h, w), bool)
+    looks[:below_row, c0:c1] = (cv2.blur(ratio[index[:below_row, c0:c1]], (config.window_px, config.window_px))
+                                > config.likeness)
+    return looks
+
+
 def run_ends(free: np.ndarray, read: np.ndarray, top: np.ndarray, config: FarFloorConfig,
               short_runs: bool, long_gaps: tuple[int, int] = (0, 0)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Each column's run of ``free`` pixels up from its topmost floor reading ``top``, and its end.

@@ -225,7 +225,7 @@ def _unlike_wall(piece: np.ndarray, floor_end: np.ndarray, rgb: np.ndarray, conf
     than ``opening_flanked_colour`` apart, on each side that has ``min_columns`` such columns.
     Through a doorway it is the next room's floor; under a window whose sill the sensor does
     not reach, the wall itself. (The wall's read pixels will not do: shading darkens its foot.)"""
-    h, w = rgb.shape[:2]
+    w = rgb.shape[1]
 
     def band_lab(cols: np.ndarray) -> np.ndarray:
         cols = cols[floor_end[cols] >= config.opening_band_px]
@@ -239,7 +239,7 @@ def _unlike_wall(piece: np.ndarray, floor_end: np.ndarray, rgb: np.ndarray, conf
     sides = [band_lab(np.arange(max(piece[0] - config.opening_side_px, 0), piece[0])),
              band_lab(np.arange(piece[-1] + 1, min(piece[-1] + 1 + config.opening_side_px, w)))]
     apart = [np.linalg.norm(inside - side) for side in sides if np.all(np.isfinite(side))]
-    return bool(apart) and np.all(np.isfinite(inside)) and min(apart) > config.opening_flanked_colour
+    return bool(apart) and bool(np.all(np.isfinite(inside))) and min(apart) > config.opening_flanked_colour
 
 
 def _seen_through(piece: np.ndarray, floor_end: np.ndarray, depth_m: np.ndarray, wall: Wall,

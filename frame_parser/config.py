@@ -280,6 +280,9 @@ class WallsConfig:
     """A backdrop face this close to an observed parallel wall on its side of the camera, as a
     fraction of its distance, is that wall and is not added again (ours: two labels for one
     plane split its pixels between them; 0 = the paper's four faces always)."""
+    backdrop_merge_m: float = 0.15
+    """... or this close in metres, whatever its distance: near the camera a wall's points and the
+    floor's farthest reading beside it lie a few cm apart, more than the fraction allows (ours; 0 = off), m."""
 
 
 @dataclass(frozen=True)
@@ -435,10 +438,17 @@ class LayoutConfig:
     observed_break_low: bool = True
     """The ends of a wall's lower-part stretches (``walls.low_band_m``) count as seen ends too: a
     doorway under a lintel breaks the wall there though its full-height segment runs on (ours)."""
+    limit_ends_near_m: float = 0.15
+    """A segment end within this of the sensor's nearest reading (``sensor.min_range_m``) is where
+    the sensor stops reading the wall, not where the wall is seen to end: no cheaper break there
+    (ours; 0 = every end counts), m."""
     meet_tolerance_m: float = 0.1
     """Two walls meet at a junction when their ranges there differ by less than this, m ..."""
     meet_tolerance_rel: float = 0.03
     """... or by less than this fraction of the range."""
+    meet_tolerance_deg: float = 0.6
+    """... or, perpendicular, when their corner lies within this angle of the junction: at a
+    grazing wall's corner with a far wall the ranges change by metres per degree (ours; 0 = off)."""
     pixel_band_sigmas: float = 4.0
     """A pixel agrees with a wall when its disparity is within this many noise sigmas, ..."""
     pixel_normal_deg: float = 25.0

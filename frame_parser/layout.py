@@ -268,10 +268,12 @@ def _measurable(t, x, y, z, axes, near, far, ramp_m, cos_grazing):  # pragma: no
 
 
 def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig,
-                     tolerance_rad: float = np.radians(0.35)) -> np.ndarray:
+                     tolerance_rad: float = np.radians(0.35), sensor: SensorConfig | None = None) -> np.ndarray:
     """(n_i, n_w, n_w) e_i(j, k): 0 where walls j and k meet at the junction before interval i.
 
     ``tolerance_rad``: a segment end this close to a junction lies at it (the intervals' merge width).
+    ``sensor``: with ``config.limit_ends_near_m``, ends where the sensor stops reading a wall near
+    the camera are no seen ends.
     """
     n_i, n_w = intervals.n_intervals, len(walls.walls)
     directions = intervals.direction(intervals.edges_rad[:-1])  # junction angles, (n_i, 2)
@@ -286,9 +288,12 @@ def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig,
     tolerance = np.maximum(config.meet_tolerance_m, config.meet_tolerance_rel * np.minimum(ranges[:, :, None], ranges[:, None, :]))
     meet = gap < tolerance
     meet |= np.eye(n_w, dtype=bool)[None]
+    if config.meet_tolerance_deg > 0:
+        meet |= corners_at(intervals, walls, np.radians(config.meet_tolerance_deg))
     penalty = np.full((n_i, n_w, n_w), config.discontinuity_penalty)
     if config.observed_break_weight != 1.0:
-        ends = observed_ends(intervals, walls, tolerance_rad, config.observed_break_low)  # (n_i, n_w)
+        nearest = sensor.min_range_m + config.limit_ends_near_m if sensor is not None and config.limit_ends_near_m > 0 else 0.0
+        ends = observed_ends(intervals, walls, tolerance_rad, config.observed_break_low, nearest)  # (n_i, n_w)
         if config.observed_break_mode == "either":
             evidence = ends[:, :, None] | ends[:, None, :]
         elif config.observed_break_mode != "nearer":
@@ -300,11 +305,32 @@ def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig,
     return np.where(meet, 0.0, penalty)
 
 
-def observed_ends(intervals: Intervals, walls: WallSet, tolerance_rad: float, low: bool = False) -> np.ndarray:
+def corners_at(intervals: Intervals, walls: WallSet, tolerance_rad: float) -> np.ndarray:
+    """(n_i, n_w, n_w) bool: perpendicular walls j and k whose corner, ahead of the camera, lies
+    within ``tolerance_rad`` of the junction before interval i (ours)."""
+    junctions = intervals.edges_rad[:-1]
+    n_w = len(walls.walls)
+    out = np.zeros((len(junctions), n_w, n_w), bool)
+    for j, a in enumerate(walls.walls):
+        for k, b in enumerate(walls.walls):
+            if k <= j or a.axis == b.axis:
+                continue
+            corner = np.zeros(2)
+            corner[a.axis], corner[b.axis] = a.position_m, b.position_m
+            if corner @ intervals.forward_m <= 1e-6:
+                continue
+            near = np.abs(junctions - intervals.angle(corner[None])[0]) < tolerance_rad
+            out[near, j, k] = out[near, k, j] = True
+    return out
+
+
+def observed_ends(intervals: Intervals, walls: WallSet, tolerance_rad: float, low: bool = False,
+                  nearest_m: float = 0.0) -> np.ndarray:
     """(n_i, n_w) bool: an end of one of wall j's segments lies at the junction before interval i.
 
     ``low``: the ends of its lower-part stretches (``Wall.low_segments_m``: the sides of a doorway
-    under a lintel) count too.
+    under a lintel) count too. An end of an observed wall nearer than ``nearest_m`` (horizontally)
+    is where the sensor stops reading it and does not count (a wall beside the camera).
     """
     junctions = intervals.edges_rad[:-1]
     out = np.zeros((len(junctions), len(walls.walls)), bool)
@@ -316,6 +342,8 @@ def observed_ends(intervals: Intervals, walls: WallSet, tolerance_rad: float, lo
         points[:, wall.axis] = wall.position_m
         points[:, 1 - wall.axis] = np.ravel(stretches)
         ahead = points @ intervals.forward_m > 1e-6
+        if nearest_m > 0 and not wall.blind:  # a blind wall's ends are its band's: where readings start
+            ahead &= np.linalg.norm(points, axis=1) >= nearest_m
         if not ahead.any():
             continue
         angles = intervals.angle(points[ahead])
@@ -393,9 +421,13 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
         # sensor reads, so a missing reading there speaks against every wall that would lie
         # farther (a wall running on into the band, nearer than that, explains it as well).
         seeing = np.array([not wall.blind for wall in walls.walls])
+        # A wall met at grazing incidence returns nothing either: it explains the band as well.
+        axes = np.array([wall.axis for wall in walls.walls])
+        facing = (np.abs(sampled_rays[:, axes].T) / np.linalg.norm(sampled_rays, axis=1)
+                  > np.cos(np.radians(sensor.grazing_angle_deg)))  # (n_w, N)
         for _, (a0, a1) in blind:
             in_band = (theta > a0) & (theta < a1)
-            near_enough = seeing[:, None] & (t[:, in_band] >= sensor.min_range_m)
+            near_enough = seeing[:, None] & (t[:, in_band] >= sensor.min_range_m) & facing[:, in_band]
             measurable[:, in_band] = np.maximum(measurable[:, in_band], near_enough)
     penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config, measurable)
     if far_floor is not None and config.cost == "occlusion":
@@ -441,7 +473,7 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     for j, (a0, a1) in blind:  # a blind wall is a hypothesis for its band only
         legal[:, j] &= (centres > a0) & (centres < a1)
     costs = interval_costs(theta, inside, penalty, intervals, legal)
-    transitions = transition_costs(intervals, walls, config)
+    transitions = transition_costs(intervals, walls, config, sensor=sensor)
     labels, total = solve_chain(costs, transitions)
     spans = []
     for i, label in enumerate(labels):

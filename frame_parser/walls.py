@@ -250,7 +250,8 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     x0, x1, y0, y1 = frame.backdrop_m
     top = frame.ceiling_height_m or height
     for axis, position in ((AXIS_X, x0), (AXIS_X, x1), (AXIS_Y, y0), (AXIS_Y, y1)):
-        if abs(position) < 1e-3 or coincides_with_observed(axis, position, walls, config.backdrop_merge_rel):
+        if abs(position) < 1e-3 or coincides_with_observed(axis, position, walls, config.backdrop_merge_rel,
+                                                                 config.backdrop_merge_m):
             continue
         walls.append(Wall(len(walls), axis, float(position), (), True, (), (0.0, float(top)), 0))
     if config.blind_border_px > 0 and near_m > 0 and far_m > near_m and walls:
@@ -324,15 +325,18 @@ def blind_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, camera_from_m
     return out
 
 
-def coincides_with_observed(axis: int, position_m: float, walls: list[Wall], tolerance_rel: float) -> bool:
+def coincides_with_observed(axis: int, position_m: float, walls: list[Wall], tolerance_rel: float,
+                            tolerance_m: float = 0.0) -> bool:
     """A backdrop face at ``position_m`` is an observed wall of ``walls``: parallel, on the same side
     of the camera, within ``tolerance_rel`` of its distance (ours).
 
     The box face lies at the farthest point, the wall at its points' median: at range r they
-    differ by about 1.5 % of r (disparity noise), other walls by 5 % and more.
+    differ by about 1.5 % of r (disparity noise), other walls by 5 % and more. Within
+    ``tolerance_m`` they are the same wall at any range (a wall beside the camera).
     """
+    tolerance = max(tolerance_rel * abs(position_m), tolerance_m)
     return any(w.axis == axis and np.sign(w.position_m) == np.sign(position_m)
-               and abs(w.position_m - position_m) <= tolerance_rel * abs(position_m) for w in walls)
+               and abs(w.position_m - position_m) <= tolerance for w in walls)
 
 
 def ends_at_image_border(mask: np.ndarray, segments: tuple[tuple[float, float], ...], axis: int, position_m: float,

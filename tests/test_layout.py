@@ -165,6 +165,66 @@ def test_a_break_where_the_nearer_wall_is_seen_to_end_costs_less():
         transition_costs(intervals, walls, LayoutConfig(observed_break_mode="both"))
 
 
+def test_a_grazing_wall_meets_a_far_one_at_their_corner_by_angle():
+    from frame_parser.config import LayoutConfig
+    from frame_parser.intervals import Intervals
+    from frame_parser.layout import transition_costs
+    from frame_parser.walls import Wall, WallSet
+
+    # A wall x = 0.2 beside the camera, running ahead, meets a far wall y = 8 at (0.2, 8): seen at
+    # 1.4 degrees from it, where a tenth of a degree moves the side wall's range by ~0.5 m.
+    side = Wall(0, 0, 0.2, ((0.5, 2.0),), False, (), (0.0, 2.5), 1000)
+    far = Wall(1, 1, 8.0, ((-2.0, 0.0),), False, (), (0.0, 2.5), 1000)
+    forward, right = np.array([0.0, 1.0]), np.array([1.0, 0.0])
+    corner = np.arctan2(0.2, 8.0)
+    edges = np.array([-0.6, corner - np.radians(0.2), 0.6])  # the junction where merging left it
+    intervals, walls = Intervals(edges, forward, right, (-0.6, 0.6)), WallSet((side, far), np.zeros((1, 1), np.int32))
+    assert transition_costs(intervals, walls, LayoutConfig(meet_tolerance_deg=0.0))[1, 0, 1] == pytest.approx(0.03)
+    ours = transition_costs(intervals, walls, LayoutConfig(meet_tolerance_deg=0.6))
+    assert ours[1, 0, 1] == 0.0 and ours[1, 1, 0] == 0.0
+    # Far from the corner, or parallel walls: no meeting.
+    away = Intervals(np.array([-0.6, corner - np.radians(2.0), 0.6]), forward, right, (-0.6, 0.6))
+    assert transition_costs(away, walls, LayoutConfig(meet_tolerance_deg=0.6))[1, 0, 1] == pytest.approx(0.03)
+    intervals, walls = _two_parallel_walls(0.2)
+    assert transition_costs(intervals, walls, LayoutConfig(meet_tolerance_deg=5.0))[1, 0, 1] > 0
+
+
+def test_where_the_sensor_stops_reading_a_wall_near_the_camera_it_is_not_seen_to_end():
+    from frame_parser.config import LayoutConfig, SensorConfig
+    from frame_parser.intervals import Intervals
+    from frame_parser.layout import transition_costs
+    from frame_parser.walls import Wall, WallSet
+
+    # A wall y = 0.3 beside the camera, read from x = 0.55 on (nearer than the 0.5 m minimum range
+    # plus a margin: nothing), a far wall y = 4 behind: the near end is the sensor's, not the wall's.
+    sensor = SensorConfig(min_range_m=0.5)
+    near = Wall(0, 1, 0.3, ((0.55, 3.0),), False, (), (0.0, 2.5), 1000)
+    far = Wall(1, 1, 4.0, ((-3.0, 3.0),), False, (), (0.0, 2.5), 1000)
+    forward, right = np.array([0.0, 1.0]), np.array([1.0, 0.0])
+    junction = np.arctan2(0.55, 0.3)
+    intervals = Intervals(np.array([-0.2, junction, 1.3]), forward, right, (-0.2, 1.3))
+    walls = WallSet((near, far), np.zeros((1, 1), np.int32))
+    seen = transition_costs(intervals, walls, LayoutConfig(limit_ends_near_m=0.0), sensor=sensor)
+    ours = transition_costs(intervals, walls, LayoutConfig(limit_ends_near_m=0.15), sensor=sensor)
+    assert seen[1, 1, 0] == pytest.approx(0.009) and ours[1, 1, 0] == pytest.approx(0.03)
+    assert transition_costs(intervals, walls, LayoutConfig(limit_ends_near_m=0.15))[1, 1, 0] == pytest.approx(0.009)
+    # Farther than that, the end counts.
+    far_end = WallSet((Wall(0, 1, 0.3, ((0.9, 3.0),), False, (), (0.0, 2.5), 1000), far), walls.labels)
+    at = Intervals(np.array([-0.2, np.arctan2(0.9, 0.3), 1.3]), forward, right, (-0.2, 1.3))
+    assert transition_costs(at, far_end, LayoutConfig(limit_ends_near_m=0.15), sensor=sensor)[1, 1, 0] == pytest.approx(0.009)
+
+
+def test_a_backdrop_face_beside_an_observed_wall_near_the_camera_is_that_wall():
+    from frame_parser.walls import Wall, coincides_with_observed
+
+    beside = [Wall(0, 0, 0.21, ((0.5, 1.0),), False, (), (0.0, 2.5), 1000)]
+    assert not coincides_with_observed(0, 0.31, beside, 0.04)  # 4 % of 0.31 m: 1 cm
+    assert coincides_with_observed(0, 0.31, beside, 0.04, 0.15)
+    assert not coincides_with_observed(0, -0.31, beside, 0.04, 0.15)  # the other side of the camera
+    assert not coincides_with_observed(1, 0.31, beside, 0.04, 0.15)  # the other axis
+    assert coincides_with_observed(0, 4.2, [Wall(0, 0, 4.1, ((0.5, 1.0),), False, (), (0.0, 2.5), 1000)], 0.04, 0.0)
+
+
 def test_a_wall_seen_in_front_of_another_speaks_against_it_more_than_clutter():
     from frame_parser.config import LayoutConfig
     from frame_parser.layout import pixel_penalties

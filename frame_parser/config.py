@@ -214,6 +214,10 @@ class WallsConfig:
     """... where the image's side border cuts such a plane, the wall behind need not show beyond
     that end if the plane is seen down to this height above the floor (tall furniture at the edge
     of the view), m (ours; negative = the wall behind must show at both ends)."""
+    protrusion_border_px: int = 80
+    """... a face whose pixels come this near the image's left or right side is cut by it there:
+    between them lie its side face, too steep to read, or the wall behind it out of view (ours;
+    3 = at the border only), px."""
     protrusion_bottom_cut: bool = True
     """... or if the image's bottom border cuts it (seen down as far as the view goes: a tall
     cabinet beside the camera; ours; false = the height alone)."""

@@ -212,7 +212,8 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         index = len(walls)
         labels[mask] = index
         if config.protrusion_edge_floor_m >= 0:
-            at_border[index] = ends_at_image_border(mask, segments, axis, position, rotation)
+            at_border[index] = ends_at_image_border(mask, segments, axis, position, rotation,
+                                                   config.protrusion_border_px)
             if mask[-3:].any():
                 at_bottom.add(index)
         walls.append(Wall(index, axis, position, segments, False, tuple(sorted(p[2] for p in group)),

@@ -658,6 +658,11 @@ def test_which_end_of_a_wall_the_image_border_cuts():
     mask = mask[:, ::-1]  # mirrored: the wall from x = -3 to -0.5 leaves on the left, at its first end
     assert ends_at_image_border(mask, ((-3.0, -0.5),), 1, 2.5, level) == (True, False)
     assert ends_at_image_border(np.zeros((48, 64), bool), ((0.5, 3.0),), 1, 2.5, level) == (False, False)
+    # A face ending 10 px short of the right side (its side face between, unread): cut within 12 px.
+    short = np.zeros((48, 64), bool)
+    short[10:40, 40:54] = True
+    assert ends_at_image_border(short, ((0.5, 3.0),), 1, 2.5, level) == (False, False)
+    assert ends_at_image_border(short, ((0.5, 3.0),), 1, 2.5, level, border_px=12) == (False, True)
 
 
 def test_a_door_jamb_seen_at_a_slant_keeps_its_one_short_stretch():

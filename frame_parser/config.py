@@ -186,7 +186,7 @@ class WallsConfig:
     """For the furniture rule, a wall's planes leaving a gap wider than this along it are separate
     things (a cabinet's face and a desk's front on one line), joined again after it (ours; 0 =
     off), m."""
-    max_free_top_fraction: float = 0.5
+    max_free_top_fraction: float = 0.4
     """A plane that we see over is furniture: reject it when, in more than this share of its
     image columns, the pixels just above its top edge lie behind it (not in the paper, which
     counts tall cabinets and partitions as walls; 1 disables)."""

@@ -292,7 +292,8 @@ def transition_costs(intervals: Intervals, walls: WallSet, config: LayoutConfig,
         meet |= corners_at(intervals, walls, np.radians(config.meet_tolerance_deg))
     penalty = np.full((n_i, n_w, n_w), config.discontinuity_penalty)
     if config.observed_break_weight != 1.0:
-        nearest = sensor.min_range_m + config.limit_ends_near_m if sensor is not None and config.limit_ends_near_m > 0 else 0.0
+        reads_near = sensor is not None and config.limit_ends_near_m > 0
+        nearest = sensor.min_range_m + config.limit_ends_near_m if reads_near else 0.0
         ends = observed_ends(intervals, walls, tolerance_rad, config.observed_break_low, nearest)  # (n_i, n_w)
         if config.observed_break_mode == "either":
             evidence = ends[:, :, None] | ends[:, None, :]

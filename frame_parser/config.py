@@ -385,6 +385,29 @@ class FarFloorConfig:
     """The colour model is rebuilt this many times from the run it gave (the floor's shading)."""
     opening_gap_px: int = 3
     """Doorway columns this far apart are one opening (one colour model), px."""
+    far_openings: bool = True
+    """A doorway in a wall beyond the range: where the colour over the floor's end on such a wall
+    differs from the colour beside it (the wall's paint), the run goes on over it -- the next
+    room's floor -- to the next room's wall (ours;
+    :func:`frame_parser.doorways.through_far_openings`)."""
+    far_opening_colour: float = 15.0
+    """... by more than this (mean CIELAB, 8-bit units) ..."""
+    far_opening_band_m: tuple[float, float] = (0.15, 0.35)
+    """... at these heights above the floor on the wall (over a skirting board), m ..."""
+    far_opening_width_m: tuple[float, float] = (0.5, 1.6)
+    """... over a doorway's width along the wall, m ..."""
+    far_opening_high_m: tuple[float, float] = (1.0, 1.8)
+    """... and as much at these heights too, unless a lintel is found (the wall shows over a chair
+    before it, whose front differs from the wall's foot; (0, 0) = no such test), m."""
+    far_opening_lintel_m: tuple[float, float] = (1.8, 2.5)
+    """The doorway's lintel: where the colour over it changes most between these heights on the
+    wall; the model shows the wall above it, the next room's below ((0, 0) = none), m."""
+    far_opening_alone: bool = True
+    """A wall seen as that one piece only (in a nearer doorway) is a doorway when a lintel is found
+    and its colour at ``far_opening_band_m`` differs from that at ``far_opening_high_m``."""
+    far_opening_depth_m: tuple[float, float] = (1.0, 6.0)
+    """The run through must end this far behind the wall, m (at least: not up a skirting board; at
+    most: not up a wall's face to a window's sill)."""
     face_to_read: bool = True
     """What stands on a boundary point beyond the range is seen, unread, from it up to the
     column's next reading (a lintel) or the wall's top: ``FarFloor.face_point`` (ours; false: the

@@ -3,7 +3,9 @@
 Where the floor ends on an observed wall's plane and the wall is not read above that end where
 the sensor would read it -- or it is read either side of a doorway-wide gap -- the wall has a
 doorway there, and the floor's run goes on over the next room's floor, whatever its colour, to
-the next room's wall (:func:`through_openings`).
+the next room's wall (:func:`through_openings`). A wall beyond the range has no readings to
+miss: there the colour over the floor's end, unlike the wall's beside it, tells its doorway
+(:func:`through_far_openings`).
 """
 
 from __future__ import annotations
@@ -287,3 +289,235 @@ def _seen_through(piece: np.ndarray, floor_end: np.ndarray, depth_m: np.ndarray,
     on, n = shares(piece, floor_end[piece])
     through = piece[(n > 0) & (on <= config.opening_read_share * side * n)]
     return through if len(through) >= config.min_columns else piece[:0]
+
+
+def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np.ndarray, point_wall: np.ndarray,
+                         far_axes: dict[int, tuple[int, float]], read: np.ndarray, on_floor: np.ndarray,
+                         index: np.ndarray, other: np.ndarray, lab: np.ndarray, rays_z: np.ndarray,
+                         intrinsics: CameraIntrinsics, frame: ManhattanFrame, config: FarFloorConfig
+                         ) -> tuple[np.ndarray, np.ndarray, list[tuple[int, float, np.ndarray, np.ndarray]]]:
+    """A doorway in a wall beyond the range: the floor's run goes on through it (ours).
+
+    Beyond the range no reading tells a doorway in a far wall from the wall: the floor's run
+    stops at the threshold wherever the next room's floor differs in colour from this one, and
+    the wall stands across the doorway. The colour over the floor's end tells them apart: the
+    wall's paint beside the doorway, the next room's floor (or its wall's foot) in it.
+
+    Each wall's boundary points beyond the range (``columns, stop_rows``, their depths
+    ``depth_m`` (N,; camera z, m) and walls ``point_wall`` (N,); ``far_axes``: wall index ->
+    (axis, position, m)) are cut along the image into pieces of one colour at
+    ``far_opening_band_m`` above the floor on the wall (mean CIELAB ``lab`` (H, W, 3), each
+    column's the median over five; ``rays_z`` (H, W): each pixel's ray's height per unit depth,
+    Manhattan frame). A piece is tried as a doorway (:func:`_is_doorway`); then the run goes on
+    up from its band over pixels like the band (against ``other`` and the band beside it), and
+    where it stops on the floor ``far_opening_depth_m`` behind the wall, in ``min_columns`` or
+    more columns, those runs replace the piece's (:func:`frame_parser.floor_colour.run_ends`;
+    ``read``, ``on_floor``, ``index`` as there).
+
+    Returns the columns replaced, their new stop rows, and per doorway with a lintel found
+    (:func:`_lintel_height`) its wall's axis and position, its columns and the lintel's rows.
+    """
+    h, w = read.shape
+    out_columns, out_stops, lintels = [], [], []
+    for wall, (axis, position) in far_axes.items():
+        at = np.flatnonzero((point_wall == wall) & (stop_rows >= 0))
+        at = at[np.argsort(columns[at], kind="stable")]
+        if len(at) < config.min_columns:
+            continue
+        rows, inside = _band_pixels(columns[at], stop_rows[at], depth_m[at], config.far_opening_band_m, rays_z,
+                                    intrinsics, frame)
+        raw = _band_colour(columns[at], rows, inside, lab)
+        seen = np.isfinite(raw[:, 0])
+        if seen.sum() < config.min_columns:
+            continue
+        at, raw, rows, inside = at[seen], raw[seen], rows[:, seen], inside[:, seen]
+        cols, stops, depth = columns[at], stop_rows[at], depth_m[at]
+        high = _band_colour(cols, *_band_pixels(cols, stops, depth, config.far_opening_high_m, rays_z, intrinsics,
+                                                frame), lab)
+        colour = np.median(np.lib.stride_tricks.sliding_window_view(np.pad(raw, ((2, 2), (0, 0)), mode="edge"), 5,
+                                                                    axis=0), axis=2)
+        pieces = _colour_pieces(cols, colour, config)
+        for k, piece in enumerate(pieces):
+            flanks = [pieces[j] for j in (k - 1, k + 1) if 0 <= j < len(pieces)
+                      and len(pieces[j]) >= config.min_columns // 2
+                      and abs(int(cols[pieces[j][0 if j > k else -1]]) - int(cols[piece[-1 if j > k else 0]]))
+                      <= config.opening_side_px]
+            doorway = _is_doorway(piece, flanks, len(pieces) == 1, cols, stops, depth, axis, colour, high, lab,
+                                  intrinsics, frame, config)
+            if doorway is None:
+                continue
+            lintel_m = doorway
+            if flanks:  # out to the jambs, column by column (the median blurs them)
+                piece = _grown(piece, cols, raw, colour[piece].mean(axis=0),
+                               [colour[f].mean(axis=0) for f in flanks], config)
+            piece_columns = cols[piece]
+            model = _mask(piece_columns, rows[:, piece], inside[:, piece], (h, w)) & ~read
+            beside = np.concatenate(flanks) if flanks else np.zeros(0, np.int64)
+            not_floor = other | (_mask(cols[beside], rows[:, beside], inside[:, beside], (h, w)) & ~read)
+            start = np.full(w, -1)
+            start[piece_columns] = np.where(inside[:, piece], rows[:, piece], -1).max(axis=0) + 1
+            looks = looks_like_near(index, model, not_floor, piece_columns, int(start.max()), config)
+            new_columns, new_stops, _, _ = run_ends(on_floor | (~read & looks), read, start, config, True)
+            if len(new_columns) < config.min_columns:
+                continue
+            rays_m = pixel_rays_m(new_columns, new_stops + 0.5, intrinsics, frame)
+            t = depth_to_floor(rays_m, frame)
+            with np.errstate(invalid="ignore"):
+                behind = np.where(np.isfinite(t), np.abs(rays_m[:, axis] * t) - abs(position), -np.inf)
+            deeper = ((behind >= config.far_opening_depth_m[0]) & (behind <= config.far_opening_depth_m[1])
+                      & (t < config.max_depth_m))
+            if deeper.sum() < config.min_columns:
+                continue
+            out_columns.append(new_columns[deeper])
+            out_stops.append(new_stops[deeper])
+            if np.isfinite(lintel_m):
+                lintel_rows = _rows_at_height(piece_columns.astype(np.float64), depth[piece], np.array([lintel_m]),
+                                              intrinsics, frame)[0]
+                lintels.append((axis, position, piece_columns, np.rint(lintel_rows).astype(np.int64)))
+    if not out_columns:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), lintels
+    return np.concatenate(out_columns), np.concatenate(out_stops), lintels
+
+
+def _is_doorway(piece: np.ndarray, flanks: list[np.ndarray], alone: bool, columns: np.ndarray,
+                stop_rows: np.ndarray, depth_m: np.ndarray, axis: int, colour: np.ndarray, high: np.ndarray,
+                lab: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame, config: FarFloorConfig
+                ) -> float | None:
+    """Whether the wall's ``piece`` (indices into its boundary points ``columns, stop_rows,
+    depth_m``) looks like a doorway, given its neighbours ``flanks`` and the band colours
+    ``colour`` (low, smoothed) and ``high`` (N, 3). Returns None if not, else the lintel's
+    height above the floor (m; NaN where none was found: :func:`_lintel_height`).
+
+    It needs ``min_columns`` columns and a doorway's width along the wall
+    (``far_opening_width_m``). With flanks, its low band must differ from each flank's by more
+    than ``far_opening_colour``, and its high band too unless a lintel is found over it (a
+    chair before the wall differs low, not high). A wall seen as this one piece only (``alone``;
+    ``far_opening_alone``: in a nearer doorway) needs a lintel and its low band unlike its high one.
+    """
+    if len(piece) < config.min_columns:
+        return None
+    mean = colour[piece].mean(axis=0)
+    if flanks and min(np.linalg.norm(mean - colour[f].mean(axis=0)) for f in flanks) <= config.far_opening_colour:
+        return None
+    if not flanks and not (alone and config.far_opening_alone):
+        return None
+    ends = np.array([piece[0], piece[-1]])
+    along = (pixel_rays_m(columns[ends].astype(np.float64), stop_rows[ends] + 0.5, intrinsics, frame)[:, 1 - axis]
+             * depth_m[ends])
+    if not config.far_opening_width_m[0] <= abs(along[1] - along[0]) <= config.far_opening_width_m[1]:
+        return None
+    lintel_m = _lintel_height(columns[piece], depth_m[piece], lab, intrinsics, frame, config)
+    if not flanks:  # the next room's floor low and its wall higher up, under a lintel
+        if not np.isfinite(lintel_m) or not _apart(colour[piece], high[piece], config.far_opening_colour):
+            return None
+    elif (not np.isfinite(lintel_m) and config.far_opening_high_m[1] > 0
+          and not all(_apart(high[piece], high[f], config.far_opening_colour) for f in flanks)):
+        return None  # the wall shows over it, and no lintel: a chair before the wall
+    return lintel_m
+
+
+def _rows_at_height(columns: np.ndarray, depth_m: np.ndarray, height_m: np.ndarray, intrinsics: CameraIntrinsics,
+                    frame: ManhattanFrame) -> np.ndarray:
+    """(K, N) the (fractional) image rows at ``height_m`` (K,) above the floor at ``depth_m``
+    (N,; camera z) in ``columns`` (N,)."""
+    r = frame.camera_from_manhattan
+    x_n = (columns - intrinsics.cx) / intrinsics.fx
+    z = (height_m[:, None] - frame.camera_height_m) / depth_m[None, :]  # ray height per unit depth
+    return intrinsics.cy + intrinsics.fy * (z - x_n[None, :] * r[0, 2] - r[2, 2]) / r[1, 2]
+
+
+def _lintel_height(columns: np.ndarray, depth_m: np.ndarray, lab: np.ndarray, intrinsics: CameraIntrinsics,
+                   frame: ManhattanFrame, config: FarFloorConfig, step_m: float = 0.02, window: int = 3) -> float:
+    """The height above the floor of a far doorway's lintel (its underside's edge), m: where
+    within ``far_opening_lintel_m`` (at the threshold's depths ``depth_m``, camera z, in
+    ``columns``) the colour ``lab`` (H, W, 3), averaged over the columns, changes most between
+    the ``window`` steps of ``step_m`` below and above -- by more than ``far_opening_colour``;
+    NaN where it changes less, or those heights are not all in the image, or the search is off."""
+    if config.far_opening_lintel_m[1] <= 0:
+        return float("nan")
+    h = lab.shape[0]
+    heights = np.arange(config.far_opening_lintel_m[0], config.far_opening_lintel_m[1] + 1e-9, step_m)
+    rows = np.rint(_rows_at_height(columns.astype(np.float64), depth_m, heights, intrinsics, frame)).astype(np.int64)
+    shown = ((rows >= 0) & (rows < h)).all(axis=1)
+    if shown.sum() < 2 * window + 1:
+        return float("nan")
+    heights, rows = heights[shown], rows[shown]
+    profile = lab[rows, columns[None, :]].mean(axis=1, dtype=np.float64)  # (K, 3)
+    steps = [np.linalg.norm(profile[k:k + window].mean(axis=0) - profile[k - window:k].mean(axis=0))
+             for k in range(window, len(profile) - window + 1)]
+    k = int(np.argmax(steps))
+    return float(heights[k + window]) if steps[k] > config.far_opening_colour else float("nan")
+
+
+def _band_pixels(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np.ndarray, heights_m: tuple[float, float],
+                 rays_z: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """The pixels above each of ``columns``' ``stop_rows`` at ``heights_m`` above the floor at
+    ``depth_m`` (camera z, m; ``rays_z`` (H, W): each pixel's ray's height per unit depth,
+    Manhattan frame): their rows (R, N), clipped to the image, and whether each is one (R, N)."""
+    max_rows = int(np.ceil(heights_m[1] * intrinsics.fy / max(float(depth_m.min()), 0.5))) + 1 if len(depth_m) else 0
+    rows = stop_rows[None, :] - np.arange(1, max_rows + 1)[:, None]
+    height = frame.camera_height_m + rays_z[np.maximum(rows, 0), columns[None, :]] * depth_m[None, :]
+    inside = (rows >= 0) & (height >= heights_m[0]) & (height <= heights_m[1])
+    return np.maximum(rows, 0), inside
+
+
+def _band_colour(columns: np.ndarray, rows: np.ndarray, inside: np.ndarray, lab: np.ndarray) -> np.ndarray:
+    """(N, 3) each column's mean colour ``lab`` (H, W, 3) over its :func:`_band_pixels`; NaN
+    where it has none."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return ((lab[rows, columns[None, :]] * inside[..., None].astype(np.float64)).sum(axis=0)
+                / inside.sum(axis=0)[:, None])
+
+
+def _mask(columns: np.ndarray, rows: np.ndarray, inside: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """(H, W) bool: the :func:`_band_pixels` of ``columns``."""
+    mask = np.zeros(shape, bool)
+    mask[rows[inside], np.broadcast_to(columns, rows.shape)[inside]] = True
+    return mask
+
+
+def _apart(colour: np.ndarray, other: np.ndarray, distance: float) -> bool:
+    """Whether the mean of the finite rows of ``colour`` (N, 3) lies more than ``distance`` from that
+    of ``other`` (M, 3); False when either has none."""
+    a, b = colour[np.isfinite(colour[:, 0])], other[np.isfinite(other[:, 0])]
+    return bool(len(a) and len(b) and np.linalg.norm(a.mean(axis=0) - b.mean(axis=0)) > distance)
+
+
+def _grown(piece: np.ndarray, columns: np.ndarray, colour: np.ndarray, mean: np.ndarray, flank_means: list,
+           config: FarFloorConfig) -> np.ndarray:
+    """``piece`` (indices into ``columns``) grown over its neighbours, one at a time each way, while
+    a neighbour's own ``colour`` (N, 3; not smoothed: the doorway's jamb is sharp) is nearer the
+    piece's ``mean`` than every flank's mean and lies within ``opening_gap_px`` columns."""
+    lo, hi = int(piece[0]), int(piece[-1])
+
+    def like(i: int) -> bool:
+        d = np.linalg.norm(colour[i] - mean)
+        return bool(all(d < np.linalg.norm(colour[i] - f) for f in flank_means))
+
+    while lo > 0 and columns[lo] - columns[lo - 1] <= config.opening_gap_px and like(lo - 1):
+        lo -= 1
+    while hi < len(columns) - 1 and columns[hi + 1] - columns[hi] <= config.opening_gap_px and like(hi + 1):
+        hi += 1
+    return np.arange(lo, hi + 1)
+
+
+def _colour_pieces(columns: np.ndarray, colour: np.ndarray, config: FarFloorConfig, window: int = 6
+                   ) -> list[np.ndarray]:
+    """The sorted ``columns`` cut into pieces (index arrays) where the next one lies more than
+    ``opening_gap_px`` on, and where the mean ``colour`` (N, 3) of the ``window`` columns before
+    and after a cut differs most, and by more than ``far_opening_colour``."""
+    cuts = set((np.flatnonzero(np.diff(columns) > config.opening_gap_px) + 1).tolist())
+    n = len(columns)
+    if n > 2 * window:
+        sums = np.concatenate([np.zeros((1, 3)), np.cumsum(colour, axis=0)])
+        at = np.arange(window, n - window + 1)
+        before = (sums[at] - sums[at - window]) / window
+        after = (sums[at + window] - sums[at]) / window
+        step = np.linalg.norm(after - before, axis=1)
+        for k in np.flatnonzero(step > config.far_opening_colour):
+            lo, hi = max(k - window, 0), min(k + window + 1, len(step))
+            if step[k] == step[lo:hi].max():
+                cuts.add(int(at[k]))
+    bounds = [0] + sorted(cuts) + [n]
+    return [np.arange(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]

@@ -30,6 +30,12 @@ where a wall stands on it. So:
    (:mod:`frame_parser.doorways`). The colour model and the runs are in
    :mod:`frame_parser.floor_colour`.
 
+6. Where it ends on a wall beyond the range with a doorway in it -- a room seen
+   through two doorways in a row -- the colour over the threshold, unlike the
+   wall's beside it, tells the doorway; the run goes on through it, the wall
+   keeps the doorway's extent, and the model shows it above the doorway's
+   lintel (:func:`frame_parser.doorways.through_far_openings`).
+
 The layout (Sec. II-F) then counts a far-floor pixel ``layout.far_floor_weight``
 against any wall that would stand in front of it, as it counts a reading
 seen through a wall; the far walls give the intervals their ends.
@@ -43,7 +49,7 @@ import cv2
 import numpy as np
 
 from frame_parser.config import FarFloorConfig
-from frame_parser.doorways import through_openings
+from frame_parser.doorways import through_far_openings, through_openings
 from frame_parser.floor_colour import (colour_bins, depth_to_floor, floor_likeness, looks_like_near, pixel_rays_m,
                                        replace_runs, run_ends)
 from frame_parser.frame import CameraIntrinsics
@@ -99,6 +105,10 @@ class FarFloor:
     point_wall: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     """(N,) each boundary point's wall in ``walls`` (a far wall fitted to it, or the wall its line
     coincides with), -1 for none; only points with one have a face (``face_point``)."""
+    lintels: np.ndarray | None = None
+    """(H, W) int32 or None: over a doorway in a wall beyond the range the floor was followed
+    through (``config.far_openings``), the pixels above its lintel hold that wall's index in
+    ``walls`` (-1 elsewhere): the model there shows the wall behind, the lintel is this one."""
 
 
 def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet,
@@ -152,19 +162,31 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
                                                   index, other, config, reliable_m[1])
     if not len(columns):
         return nothing
-    # The boundary point: where the run's top pixel's ray meets the floor, beyond the sensor's range.
-    rays_m = pixel_rays_m(columns, stop_rows + 0.5, intrinsics, frame)
-    t = depth_to_floor(rays_m, frame)
-    down = np.isfinite(t)
-    beyond = down & (t > far_m * (1.0 + config.beyond_rel)) & (t < config.max_depth_m) & (length >= config.min_run_px)
-    unread = np.zeros_like(beyond)
-    if config.unread_walls and reliable_m is not None:
-        unread = down & (t >= reliable_m[0]) & (t <= reliable_m[1])
-    keep = beyond | unread
-    columns, stop_rows, t, rays_m, beyond = columns[keep], stop_rows[keep], t[keep], rays_m[keep], beyond[keep]
+    runs = (columns, stop_rows, length)
+    columns, stop_rows, t, rays_m, beyond = _boundary_points(columns, stop_rows, length, intrinsics, frame, config,
+                                                             far_m, reliable_m)
     if beyond.sum() < config.min_columns and (~beyond).sum() < config.min_columns:
         return nothing
     points_m = rays_m[:, :2] * t[:, None]
+    far, point_wall = far_walls(points_m, walls, config)  # a wall unread in range often goes on beyond it
+    lintel_runs = []
+    if config.far_openings and (beyond & (point_wall >= 0)).any():
+        first = len(walls.walls)
+        far_axes = {first + k: (axis, position) for k, (axis, position, _) in enumerate(far)}
+        far_axes.update({j: (wall.axis, wall.position_m) for j, wall in enumerate(walls.walls)})
+        lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB)
+        replaced, replaced_stops, lintel_runs = through_far_openings(columns[beyond], stop_rows[beyond], t[beyond],
+                                                        point_wall[beyond], far_axes, read, on_floor, index, other,
+                                                        lab, rays_z, intrinsics, frame, config)
+        if len(replaced):
+            # The doorway's threshold still lies on its wall: its points keep the wall's extent.
+            threshold_m = points_m[np.isin(columns, replaced) & beyond]
+            all_columns, all_stops, all_lengths = replace_runs(*runs, replaced, replaced_stops, top)
+            columns, stop_rows, t, rays_m, beyond = _boundary_points(all_columns, all_stops, all_lengths, intrinsics,
+                                                                     frame, config, far_m, reliable_m)
+            points_m = rays_m[:, :2] * t[:, None]
+            far, point_wall = far_walls(np.concatenate([points_m, threshold_m]), walls, config)
+            point_wall = point_wall[:len(points_m)]
     mask = np.zeros((h, w), bool)
     for column, row in zip(columns[beyond], stop_rows[beyond]):
         mask[row + 1:top[column], column] = True
@@ -174,7 +196,6 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     face[face_rows, np.broadcast_to(columns, face_rows.shape)] = True
     face &= ~read
     top_height = frame.ceiling_height_m or frame.camera_height_m
-    far, point_wall = far_walls(points_m, walls, config)  # a wall unread in range often goes on beyond it
     face_point = None
     if config.face_to_read and (beyond & (point_wall >= 0)).any():
         face_point = _faces(np.flatnonzero(beyond & (point_wall >= 0)), columns, stop_rows, t, point_wall, read,
@@ -182,8 +203,44 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0, far=True)
              for k, (axis, position, segments) in enumerate(far)]
     out_walls = WallSet(walls.walls + tuple(added), walls.labels) if added else walls
+    lintels = _lintels(lintel_runs, out_walls, (h, w), config) if lintel_runs else None
     return FarFloor(mask, face, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls, ~beyond, openings,
-                    face_point, line_tolerances(points_m, config), point_wall)
+                    face_point, line_tolerances(points_m, config), point_wall, lintels)
+
+
+def _lintels(runs: list[tuple[int, float, np.ndarray, np.ndarray]], walls: WallSet, shape: tuple[int, int],
+             config: FarFloorConfig) -> np.ndarray | None:
+    """:attr:`FarFloor.lintels` from each far doorway's wall (axis, position, m), columns and
+    lintel rows: the wall of ``walls`` on that line (within ``observed_rel`` of its distance)."""
+    lintels = np.full(shape, -1, np.int32)
+    for axis, position, columns, rows in runs:
+        same = [wall for wall in walls.walls if wall.axis == axis
+                and abs(wall.position_m - position) <= config.observed_rel * abs(position)]
+        if not same:
+            continue
+        wall = min(same, key=lambda candidate: abs(candidate.position_m - position))
+        for column, row in zip(columns, rows):
+            lintels[:row, column] = wall.wall_id
+    return lintels if (lintels >= 0).any() else None
+
+
+def _boundary_points(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray, intrinsics: CameraIntrinsics,
+                     frame: ManhattanFrame, config: FarFloorConfig, far_m: float,
+                     reliable_m: tuple[float, float] | None
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The runs ``columns, stop_rows, length`` that end in a boundary point: where the run's top
+    pixel's ray meets the floor beyond the sensor's range (or, with ``unread_walls``, within its
+    reliable range). Returns their columns, stop rows, depths there (m), rays (N, 3) and whether
+    each lies beyond the range."""
+    rays_m = pixel_rays_m(columns, stop_rows + 0.5, intrinsics, frame)
+    t = depth_to_floor(rays_m, frame)
+    down = np.isfinite(t)
+    beyond = down & (t > far_m * (1.0 + config.beyond_rel)) & (t < config.max_depth_m) & (length >= config.min_run_px)
+    unread = np.zeros_like(beyond)
+    if config.unread_walls and reliable_m is not None:
+        unread = down & (t >= reliable_m[0]) & (t <= reliable_m[1])
+    keep = beyond | unread
+    return columns[keep], stop_rows[keep], t[keep], rays_m[keep], beyond[keep]
 
 
 def _local_floor(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray, top: np.ndarray, free: np.ndarray,

@@ -564,17 +564,45 @@ def show_walls_in_front(labels: np.ndarray, depth_m: np.ndarray, readings_m: np.
     if not len(rows):
         return
     wall = on[rows, cols]
-    rays_m = np.stack([(cols - intrinsics.cx) / intrinsics.fx, (rows - intrinsics.cy) / intrinsics.fy,
-                       np.ones(len(rows))], axis=1) @ frame.camera_from_manhattan
-    axes = np.array([w.axis for w in walls.walls])[wall]
-    positions = np.array([w.position_m for w in walls.walls])[wall]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        plane_m = positions / rays_m[np.arange(len(rows)), axes]
+    plane_m = _plane_depth(rows, cols, wall, intrinsics, frame, walls)
     reading = readings_m[rows, cols]
     on_plane = np.abs(plane_m - reading) <= tolerance_rel * reading
     rows, cols = rows[on_plane], cols[on_plane]
     labels[rows, cols] = LABEL_WALL0 + wall[on_plane]
     depth_m[rows, cols] = plane_m[on_plane]
+
+
+def show_far_lintels(labels: np.ndarray, depth_m: np.ndarray, lintels: np.ndarray, intrinsics: CameraIntrinsics,
+                     frame: ManhattanFrame, walls: WallSet) -> None:
+    """Over a doorway in a wall beyond the range, the wall shows above its lintel (ours; in place).
+
+    The floor followed through such a doorway (:func:`frame_parser.doorways.through_far_openings`)
+    gives its columns the next room's wall from floor to ceiling; above the doorway's lintel
+    (``lintels`` (H, W): :attr:`frame_parser.far_floor.FarFloor.lintels`) the doorway's own wall
+    stands in front of it. Where the rendered model shows a wall farther along the ray than that
+    wall's plane, the pixel takes its label and depth.
+    """
+    rows, cols = np.nonzero(lintels >= 0)
+    if not len(rows):
+        return
+    wall = lintels[rows, cols]
+    plane_m = _plane_depth(rows, cols, wall, intrinsics, frame, walls)
+    shown = labels[rows, cols]
+    behind = (shown >= LABEL_WALL0) & (shown != LABEL_WALL0 + wall) & (plane_m > 0) & (plane_m < depth_m[rows, cols])
+    labels[rows[behind], cols[behind]] = LABEL_WALL0 + wall[behind]
+    depth_m[rows[behind], cols[behind]] = plane_m[behind]
+
+
+def _plane_depth(rows: np.ndarray, cols: np.ndarray, wall: np.ndarray, intrinsics: CameraIntrinsics,
+                 frame: ManhattanFrame, walls: WallSet) -> np.ndarray:
+    """(N,) the depth (camera z) along each pixel's ray of the plane of its ``wall`` (indices into
+    ``walls.walls``), m (inf or negative where the ray does not meet it ahead)."""
+    rays_m = np.stack([(cols - intrinsics.cx) / intrinsics.fx, (rows - intrinsics.cy) / intrinsics.fy,
+                       np.ones(len(rows))], axis=1) @ frame.camera_from_manhattan
+    axes = np.array([w.axis for w in walls.walls])[wall]
+    positions = np.array([w.position_m for w in walls.walls])[wall]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return positions / rays_m[np.arange(len(rows)), axes]
 
 
 @numba.njit(cache=True, nogil=True)

@@ -17,7 +17,7 @@ from frame_parser.config import ParserConfig, SensorConfig
 from frame_parser.far_floor import FarFloor, find_far_floor
 from frame_parser.frame import RGBDFrame
 from frame_parser.intervals import Intervals, divide_field_of_view
-from frame_parser.layout import Layout, extract_layout, render_layout, show_walls_in_front
+from frame_parser.layout import Layout, extract_layout, render_layout, show_far_lintels, show_walls_in_front
 from frame_parser.manhattan import ManhattanFrame, find_manhattan_frame
 from frame_parser.planes import PlaneSet, extract_planes
 from frame_parser.segmentation import Segmentation, segment
@@ -127,6 +127,8 @@ def parse_frame(frame: RGBDFrame, config: ParserConfig | None = None, sensor: Se
             if config.layout.walls_in_front_rel > 0:
                 show_walls_in_front(labels, depth, frame.depth_m, frame.intrinsics, manhattan, walls,
                                     config.layout.walls_in_front_rel)
+            if far.lintels is not None:
+                show_far_lintels(labels, depth, far.lintels, frame.intrinsics, manhattan, walls)
             lap("render")
     timings["total"] = round((time.perf_counter() - started) * 1000.0, 2)
     return FrameParse(frame, seg, planes, manhattan, walls, intervals, layout, labels, depth, timings, far)

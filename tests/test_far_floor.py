@@ -274,9 +274,14 @@ def test_a_doorway_is_seen_where_the_wall_past_the_range_is_read_either_side_of_
     near = [w for w in parse.walls.observed if w.axis == 1 and abs(abs(w.position_m) - 4.6) < 0.2]
     assert near and len(near[0].segments_m) == 2  # read either side of the doorway
 
-    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_flanked_m=(0.0, 0.0)))
+    # Without it the wall stands across the doorway -- unless its colour alone tells the doorway
+    # (``far_openings``, :mod:`tests.test_far_doorways`: the wall's foot is past the range).
+    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_flanked_m=(0.0, 0.0),
+                                                                    far_openings=False))
     before = parse_frame(frame, off, SensorConfig())
     assert not any(w.far and abs(abs(w.position_m) - 7.0) < 0.5 for w in before.walls.walls)
+    by_colour = dataclasses.replace(off, far_floor=dataclasses.replace(off.far_floor, far_openings=True))
+    _sees_the_next_rooms_back_wall(parse_frame(frame, by_colour, SensorConfig()), truth)
 
 
 def test_a_window_in_a_wall_past_the_range_is_no_opening():
@@ -311,7 +316,10 @@ def test_the_next_rooms_floor_is_followed_over_boards_of_another_shade():
     parse = parse_frame(frame, config, SensorConfig())
     _sees_the_next_rooms_back_wall(parse, truth)
 
-    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_max_gap_px=0))
+    # Without it the run stops at the darker boards and a wall stands there (``far_openings`` off:
+    # it would take the darker boards for the floor of a room beyond, under the doorway's lintel).
+    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, opening_max_gap_px=0,
+                                                                    far_openings=False))
     before = parse_frame(frame, off, SensorConfig())
     assert not any(w.far and abs(abs(w.position_m) - 7.0) < 0.5 for w in before.walls.walls)
 

@@ -390,7 +390,7 @@ class FarFloorConfig:
     differs from the colour beside it (the wall's paint), the run goes on over it -- the next
     room's floor -- to the next room's wall (ours;
     :func:`frame_parser.doorways.through_far_openings`)."""
-    far_opening_colour: float = 15.0
+    far_opening_colour: float = 12.0
     """... by more than this (mean CIELAB, 8-bit units) ..."""
     far_opening_band_m: tuple[float, float] = (0.15, 0.35)
     """... at these heights above the floor on the wall (over a skirting board), m ..."""

@@ -319,6 +319,7 @@ def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np
     """
     h, w = read.shape
     out_columns, out_stops, lintels = [], [], []
+    other_counts = None
     for wall, (axis, position) in far_axes.items():
         at = np.flatnonzero((point_wall == wall) & (stop_rows >= 0))
         at = at[np.argsort(columns[at], kind="stable")]
@@ -332,8 +333,11 @@ def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np
             continue
         at, raw, rows, inside = at[seen], raw[seen], rows[:, seen], inside[:, seen]
         cols, stops, depth = columns[at], stop_rows[at], depth_m[at]
-        high = _band_colour(cols, *_band_pixels(cols, stops, depth, config.far_opening_high_m, rays_z, intrinsics,
-                                                frame), lab)
+
+        def high(indices: np.ndarray) -> np.ndarray:  # the high band's colour, only where asked for
+            return _band_colour(cols[indices], *_band_pixels(cols[indices], stops[indices], depth[indices],
+                                                             config.far_opening_high_m, rays_z, intrinsics, frame), lab)
+
         colour = np.median(np.lib.stride_tricks.sliding_window_view(np.pad(raw, ((2, 2), (0, 0)), mode="edge"), 5,
                                                                     axis=0), axis=2)
         pieces = _colour_pieces(cols, colour, config)
@@ -353,10 +357,13 @@ def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np
             piece_columns = cols[piece]
             model = _mask(piece_columns, rows[:, piece], inside[:, piece], (h, w)) & ~read
             beside = np.concatenate(flanks) if flanks else np.zeros(0, np.int64)
-            not_floor = other | (_mask(cols[beside], rows[:, beside], inside[:, beside], (h, w)) & ~read)
+            if other_counts is None:  # counted once: the image's other pixels are many
+                other_counts = np.bincount(index[other], minlength=int(np.prod(config.bins)))
+            beside_band = _mask(cols[beside], rows[:, beside], inside[:, beside], (h, w)) & ~read & ~other
+            not_floor_counts = other_counts + np.bincount(index[beside_band], minlength=len(other_counts))
             start = np.full(w, -1)
             start[piece_columns] = np.where(inside[:, piece], rows[:, piece], -1).max(axis=0) + 1
-            looks = looks_like_near(index, model, not_floor, piece_columns, int(start.max()), config)
+            looks = looks_like_near(index, model, None, piece_columns, int(start.max()), config, not_floor_counts)
             new_columns, new_stops, _, _ = run_ends(on_floor | (~read & looks), read, start, config, True)
             if len(new_columns) < config.min_columns:
                 continue
@@ -380,13 +387,14 @@ def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np
 
 
 def _is_doorway(piece: np.ndarray, flanks: list[np.ndarray], alone: bool, columns: np.ndarray,
-                stop_rows: np.ndarray, depth_m: np.ndarray, axis: int, colour: np.ndarray, high: np.ndarray,
+                stop_rows: np.ndarray, depth_m: np.ndarray, axis: int, colour: np.ndarray, high,
                 lab: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame, config: FarFloorConfig
                 ) -> float | None:
     """Whether the wall's ``piece`` (indices into its boundary points ``columns, stop_rows,
-    depth_m``) looks like a doorway, given its neighbours ``flanks`` and the band colours
-    ``colour`` (low, smoothed) and ``high`` (N, 3). Returns None if not, else the lintel's
-    height above the floor (m; NaN where none was found: :func:`_lintel_height`).
+    depth_m``) looks like a doorway, given its neighbours ``flanks``, the low band's colours
+    ``colour`` (N, 3; smoothed) and ``high``, which gives the high band's (n, 3) for indices.
+    Returns None if not, else the lintel's height above the floor (m; NaN where none was found:
+    :func:`_lintel_height`).
 
     It needs ``min_columns`` columns and a doorway's width along the wall
     (``far_opening_width_m``). With flanks, its low band must differ from each flank's by more
@@ -408,10 +416,10 @@ def _is_doorway(piece: np.ndarray, flanks: list[np.ndarray], alone: bool, column
         return None
     lintel_m = _lintel_height(columns[piece], depth_m[piece], lab, intrinsics, frame, config)
     if not flanks:  # the next room's floor low and its wall higher up, under a lintel
-        if not np.isfinite(lintel_m) or not _apart(colour[piece], high[piece], config.far_opening_colour):
+        if not np.isfinite(lintel_m) or not _apart(colour[piece], high(piece), config.far_opening_colour):
             return None
     elif (not np.isfinite(lintel_m) and config.far_opening_high_m[1] > 0
-          and not all(_apart(high[piece], high[f], config.far_opening_colour) for f in flanks)):
+          and not all(_apart(high(piece), high(f), config.far_opening_colour) for f in flanks)):
         return None  # the wall shows over it, and no lintel: a chair before the wall
     return lintel_m
 
@@ -465,9 +473,12 @@ def _band_pixels(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np.ndarray
 def _band_colour(columns: np.ndarray, rows: np.ndarray, inside: np.ndarray, lab: np.ndarray) -> np.ndarray:
     """(N, 3) each column's mean colour ``lab`` (H, W, 3) over its :func:`_band_pixels`; NaN
     where it has none."""
+    which, column_of = np.nonzero(inside)
+    pixels = lab[rows[which, column_of], columns[column_of]].astype(np.float64)
+    n = len(columns)
+    sums = np.stack([np.bincount(column_of, pixels[:, c], n) for c in range(3)], axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return ((lab[rows, columns[None, :]] * inside[..., None].astype(np.float64)).sum(axis=0)
-                / inside.sum(axis=0)[:, None])
+        return sums / np.bincount(column_of, minlength=n)[:, None]
 
 
 def _mask(columns: np.ndarray, rows: np.ndarray, inside: np.ndarray, shape: tuple[int, int]) -> np.ndarray:

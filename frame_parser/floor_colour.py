@@ -39,24 +39,27 @@ def floor_likeness(rgb: np.ndarray, floor: np.ndarray, other: np.ndarray, bins: 
     return cv2.blur(likeness_table(index, floor, other, bins)[index], (window_px, window_px))
 
 
-def likeness_table(index: np.ndarray, floor: np.ndarray, other: np.ndarray, bins: tuple[int, int, int]
-                   ) -> np.ndarray:
-    """(bins product,) float32: :func:`floor_likeness`'s ratio per colour bin, before smoothing."""
+def likeness_table(index: np.ndarray, floor: np.ndarray, other: np.ndarray | None, bins: tuple[int, int, int],
+                   other_counts: np.ndarray | None = None) -> np.ndarray:
+    """(bins product,) float32: :func:`floor_likeness`'s ratio per colour bin, before smoothing.
+    ``other_counts``: the histogram of ``other``'s bins, when already counted (``other`` unused)."""
     size = bins[0] * bins[1] * bins[2]
     h_floor = np.bincount(index[floor], minlength=size).astype(np.float64)
-    h_other = np.bincount(index[other], minlength=size).astype(np.float64)
+    if other_counts is None:
+        other_counts = np.bincount(index[other], minlength=size)
+    h_other = other_counts.astype(np.float64)
     h_floor /= max(h_floor.sum(), 1.0)
     h_other /= max(h_other.sum(), 1.0)
     return (h_floor / (h_floor + h_other + 1.0 / size)).astype(np.float32)
 
 
-def looks_like_near(index: np.ndarray, model: np.ndarray, other: np.ndarray, columns: np.ndarray, below_row: int,
-                    config: FarFloorConfig) -> np.ndarray:
+def looks_like_near(index: np.ndarray, model: np.ndarray, other: np.ndarray | None, columns: np.ndarray,
+                    below_row: int, config: FarFloorConfig, other_counts: np.ndarray | None = None) -> np.ndarray:
     """(H, W) bool: the pixels above ``below_row`` within ``window_px`` of the sorted ``columns``
     whose colour, smoothed over ``window_px``, looks like the pixels ``model`` against ``other``
-    (:func:`likeness_table` over ``config.likeness``); False elsewhere."""
+    (:func:`likeness_table` over ``config.likeness``; ``other_counts`` as there); False elsewhere."""
     h, w = index.shape
-    ratio = likeness_table(index, model, other, config.bins)
+    ratio = likeness_table(index, model, other, config.bins, other_counts)
     c0, c1 = max(columns[0] - config.window_px, 0), min(columns[-1] + config.window_px + 1, w)
     looks = np.zeros((h, w), bool)
     looks[:below_row, c0:c1] = (cv2.blur(ratio[index[:below_row, c0:c1]], (config.window_px, config.window_px))

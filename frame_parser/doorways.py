@@ -439,8 +439,9 @@ def _lintel_height(columns: np.ndarray, depth_m: np.ndarray, lab: np.ndarray, in
     """The height above the floor of a far doorway's lintel (its underside's edge), m: where
     within ``far_opening_lintel_m`` (at the threshold's depths ``depth_m``, camera z, in
     ``columns``) the colour ``lab`` (H, W, 3), averaged over the columns, changes most between
-    the ``window`` steps of ``step_m`` below and above -- by more than ``far_opening_colour``;
-    NaN where it changes less, or those heights are not all in the image, or the search is off."""
+    the ``window`` steps of ``step_m`` below and above -- by more than ``far_opening_colour``
+    (over the heights shown in every column); NaN where it changes less, where fewer than
+    ``2 window + 1`` heights are shown, or with the search off."""
     if config.far_opening_lintel_m[1] <= 0:
         return float("nan")
     h = lab.shape[0]

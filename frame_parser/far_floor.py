@@ -169,15 +169,15 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
         return nothing
     points_m = rays_m[:, :2] * t[:, None]
     far, point_wall = far_walls(points_m, walls, config)  # a wall unread in range often goes on beyond it
-    lintel_runs = []
+    lintel_runs: list[tuple[int, float, np.ndarray, np.ndarray]] = []
     if config.far_openings and (beyond & (point_wall >= 0)).any():
         first = len(walls.walls)
         far_axes = {first + k: (axis, position) for k, (axis, position, _) in enumerate(far)}
         far_axes.update({j: (wall.axis, wall.position_m) for j, wall in enumerate(walls.walls)})
         lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB)
-        replaced, replaced_stops, lintel_runs = through_far_openings(columns[beyond], stop_rows[beyond], t[beyond],
-                                                        point_wall[beyond], far_axes, read, on_floor, index, other,
-                                                        lab, rays_z, intrinsics, frame, config)
+        replaced, replaced_stops, lintel_runs = through_far_openings(
+            columns[beyond], stop_rows[beyond], t[beyond], point_wall[beyond], far_axes, read, on_floor, index, other,
+            lab, rays_z, intrinsics, frame, config)
         if len(replaced):
             # The doorway's threshold still lies on its wall: its points keep the wall's extent.
             threshold_m = points_m[np.isin(columns, replaced) & beyond]
@@ -220,7 +220,7 @@ def _lintels(runs: list[tuple[int, float, np.ndarray, np.ndarray]], walls: WallS
             continue
         wall = min(same, key=lambda candidate: abs(candidate.position_m - position))
         for column, row in zip(columns, rows):
-            lintels[:row, column] = wall.wall_id
+            lintels[:max(int(row), 0), column] = wall.wall_id  # a lintel over the image: none of it seen
     return lintels if (lintels >= 0).any() else None
 
 

@@ -292,7 +292,7 @@ def _seen_through(piece: np.ndarray, floor_end: np.ndarray, depth_m: np.ndarray,
 
 
 def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np.ndarray, point_wall: np.ndarray,
-                         far_axes: dict[int, tuple[int, float]], read: np.ndarray, on_floor: np.ndarray,
+                         wall_lines: dict[int, tuple[int, float]], read: np.ndarray, on_floor: np.ndarray,
                          index: np.ndarray, other: np.ndarray, lab: np.ndarray, rays_z: np.ndarray,
                          intrinsics: CameraIntrinsics, frame: ManhattanFrame, config: FarFloorConfig
                          ) -> tuple[np.ndarray, np.ndarray, list[tuple[int, float, np.ndarray, np.ndarray]]]:
@@ -304,7 +304,7 @@ def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np
     wall's paint beside the doorway, the next room's floor (or its wall's foot) in it.
 
     Each wall's boundary points beyond the range (``columns, stop_rows``, their depths
-    ``depth_m`` (N,; camera z, m) and walls ``point_wall`` (N,); ``far_axes``: wall index ->
+    ``depth_m`` (N,; camera z, m) and walls ``point_wall`` (N,); ``wall_lines``: wall index ->
     (axis, position, m)) are cut along the image into pieces of one colour at
     ``far_opening_band_m`` above the floor on the wall (mean CIELAB ``lab`` (H, W, 3), each
     column's the median over five; ``rays_z`` (H, W): each pixel's ray's height per unit depth,
@@ -320,7 +320,7 @@ def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np
     h, w = read.shape
     out_columns, out_stops, lintels = [], [], []
     other_counts = None
-    for wall, (axis, position) in far_axes.items():
+    for wall, (axis, position) in wall_lines.items():
         at = np.flatnonzero((point_wall == wall) & (stop_rows >= 0))
         at = at[np.argsort(columns[at], kind="stable")]
         if len(at) < config.min_columns:
@@ -346,11 +346,10 @@ def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np
                       and len(pieces[j]) >= config.min_columns // 2
                       and abs(int(cols[pieces[j][0 if j > k else -1]]) - int(cols[piece[-1 if j > k else 0]]))
                       <= config.opening_side_px]
-            doorway = _is_doorway(piece, flanks, len(pieces) == 1, cols, stops, depth, axis, colour, high, lab,
-                                  intrinsics, frame, config)
-            if doorway is None:
+            lintel_m = _is_doorway(piece, flanks, len(pieces) == 1, cols, stops, depth, axis, colour, high, lab,
+                                   intrinsics, frame, config)
+            if lintel_m is None:
                 continue
-            lintel_m = doorway
             if flanks:  # out to the jambs, column by column (the median blurs them)
                 piece = _grown(piece, cols, raw, colour[piece].mean(axis=0),
                                [colour[f].mean(axis=0) for f in flanks], config)

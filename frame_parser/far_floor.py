@@ -172,11 +172,11 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     lintel_runs: list[tuple[int, float, np.ndarray, np.ndarray]] = []
     if config.far_openings and (beyond & (point_wall >= 0)).any():
         first = len(walls.walls)
-        far_axes = {first + k: (axis, position) for k, (axis, position, _) in enumerate(far)}
-        far_axes.update({j: (wall.axis, wall.position_m) for j, wall in enumerate(walls.walls)})
+        wall_lines = {j: (wall.axis, wall.position_m) for j, wall in enumerate(walls.walls)}
+        wall_lines.update({first + k: (axis, position) for k, (axis, position, _) in enumerate(far)})
         lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB)
         replaced, replaced_stops, lintel_runs = through_far_openings(
-            columns[beyond], stop_rows[beyond], t[beyond], point_wall[beyond], far_axes, read, on_floor, index, other,
+            columns[beyond], stop_rows[beyond], t[beyond], point_wall[beyond], wall_lines, read, on_floor, index, other,
             lab, rays_z, intrinsics, frame, config)
         if len(replaced):
             # The doorway's threshold still lies on its wall: its points keep the wall's extent.

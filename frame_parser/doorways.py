@@ -10,6 +10,8 @@ miss: there the colour over the floor's end, unlike the wall's beside it, tells 
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import cv2
 import numpy as np
 
@@ -321,7 +323,7 @@ def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np
     out_columns, out_stops, lintels = [], [], []
     other_counts = None
     for wall, (axis, position) in wall_lines.items():
-        at = np.flatnonzero((point_wall == wall) & (stop_rows >= 0))
+        at = np.flatnonzero(point_wall == wall)
         at = at[np.argsort(columns[at], kind="stable")]
         if len(at) < config.min_columns:
             continue
@@ -386,8 +388,8 @@ def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np
 
 
 def _is_doorway(piece: np.ndarray, flanks: list[np.ndarray], alone: bool, columns: np.ndarray,
-                stop_rows: np.ndarray, depth_m: np.ndarray, axis: int, colour: np.ndarray, high,
-                lab: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame, config: FarFloorConfig
+                stop_rows: np.ndarray, depth_m: np.ndarray, axis: int, colour: np.ndarray,
+                high: Callable[[np.ndarray], np.ndarray], lab: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame, config: FarFloorConfig
                 ) -> float | None:
     """Whether the wall's ``piece`` (indices into its boundary points ``columns, stop_rows,
     depth_m``) looks like a doorway, given its neighbours ``flanks``, the low band's colours
@@ -463,7 +465,7 @@ def _band_pixels(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np.ndarray
     """The pixels above each of ``columns``' ``stop_rows`` at ``heights_m`` above the floor at
     ``depth_m`` (camera z, m; ``rays_z`` (H, W): each pixel's ray's height per unit depth,
     Manhattan frame): their rows (R, N), clipped to the image, and whether each is one (R, N)."""
-    max_rows = int(np.ceil(heights_m[1] * intrinsics.fy / max(float(depth_m.min()), 0.5))) + 1 if len(depth_m) else 0
+    max_rows = int(np.ceil(heights_m[1] * intrinsics.fy / max(float(depth_m.min()), 0.5))) + 1
     rows = stop_rows[None, :] - np.arange(1, max_rows + 1)[:, None]
     height = frame.camera_height_m + rays_z[np.maximum(rows, 0), columns[None, :]] * depth_m[None, :]
     inside = (rows >= 0) & (height >= heights_m[0]) & (height <= heights_m[1])

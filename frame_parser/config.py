@@ -408,6 +408,15 @@ class FarFloorConfig:
     far_opening_depth_m: tuple[float, float] = (1.0, 6.0)
     """The run through must end this far behind the wall, m (at least: not up a skirting board; at
     most: not up a wall's face to a window's sill)."""
+    far_opening_edge: bool = True
+    """... also in an observed wall whose foot lies past the reliable range but short of a boundary
+    point's (``beyond_rel``): its upper part read, its foot and doorway not (ours)."""
+    far_opening_foot: bool = True
+    """Where no run over the next room's floor ends there, its wall is where the colour over the
+    doorway changes most along a line parallel to the wall, ``far_opening_depth_m`` behind it
+    (a floor and a wall of like colours; ours, :func:`frame_parser.doorways._wall_foot`)."""
+    far_opening_foot_colour: float = 6.0
+    """... by more than this on average (mean CIELAB, 8-bit units)."""
     face_to_read: bool = True
     """What stands on a boundary point beyond the range is seen, unread, from it up to the
     column's next reading (a lintel) or the wall's top: ``FarFloor.face_point`` (ours; false: the

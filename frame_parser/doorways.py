@@ -314,7 +314,10 @@ def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np
     up from its band over pixels like the band (against ``other`` and the band beside it), and
     where it stops on the floor ``far_opening_depth_m`` behind the wall, in ``min_columns`` or
     more columns, those runs replace the piece's (:func:`frame_parser.floor_colour.run_ends`;
-    ``read``, ``on_floor``, ``index`` as there).
+    ``read``, ``on_floor``, ``index`` as there). Where it does not -- the next room's floor
+    like its wall, the run climbing both -- a doorway with a lintel takes the next room's wall
+    where the mean colour splits along a line parallel to the wall (``far_opening_foot``:
+    :func:`_wall_foot`).
 
     Returns the columns replaced, their new stop rows, and per doorway with a lintel found
     (:func:`_lintel_height`) its wall's axis and position, its columns and the lintel's rows.
@@ -366,14 +369,11 @@ def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np
             start[piece_columns] = np.where(inside[:, piece], rows[:, piece], -1).max(axis=0) + 1
             looks = looks_like_near(index, model, None, piece_columns, int(start.max()), config, not_floor_counts)
             new_columns, new_stops, _, _ = run_ends(on_floor | (~read & looks), read, start, config, True)
-            if len(new_columns) < config.min_columns:
-                continue
-            rays_m = pixel_rays_m(new_columns, new_stops + 0.5, intrinsics, frame)
-            t = depth_to_floor(rays_m, frame)
-            with np.errstate(invalid="ignore"):
-                behind = np.where(np.isfinite(t), np.abs(rays_m[:, axis] * t) - abs(position), -np.inf)
-            deeper = ((behind >= config.far_opening_depth_m[0]) & (behind <= config.far_opening_depth_m[1])
-                      & (t < config.max_depth_m))
+            deeper = _deeper(new_columns, new_stops, axis, position, intrinsics, frame, config)
+            if deeper.sum() < config.min_columns and config.far_opening_foot and np.isfinite(lintel_m):
+                new_columns, new_stops = _wall_foot(piece_columns, start[piece_columns], axis, position, lab,
+                                                    read, intrinsics, frame, config)
+                deeper = _deeper(new_columns, new_stops, axis, position, intrinsics, frame, config)
             if deeper.sum() < config.min_columns:
                 continue
             out_columns.append(new_columns[deeper])
@@ -385,6 +385,77 @@ def through_far_openings(columns: np.ndarray, stop_rows: np.ndarray, depth_m: np
     if not out_columns:
         return np.zeros(0, np.int64), np.zeros(0, np.int64), lintels
     return np.concatenate(out_columns), np.concatenate(out_stops), lintels
+
+
+def _deeper(columns: np.ndarray, stop_rows: np.ndarray, axis: int, position: float, intrinsics: CameraIntrinsics,
+            frame: ManhattanFrame, config: FarFloorConfig) -> np.ndarray:
+    """(N,) bool: the runs ``columns, stop_rows`` that end on the floor ``far_opening_depth_m``
+    behind the wall on (``axis``, ``position``, m), nearer than ``max_depth_m``."""
+    if not len(columns):
+        return np.zeros(0, bool)
+    rays_m = pixel_rays_m(columns, stop_rows + 0.5, intrinsics, frame)
+    t = depth_to_floor(rays_m, frame)
+    with np.errstate(invalid="ignore"):
+        behind = np.where(np.isfinite(t), np.abs(rays_m[:, axis] * t) - abs(position), -np.inf)
+    return ((behind >= config.far_opening_depth_m[0]) & (behind <= config.far_opening_depth_m[1])
+            & (t < config.max_depth_m))
+
+
+def _wall_foot(columns: np.ndarray, start_rows: np.ndarray, axis: int, position: float, lab: np.ndarray,
+               read: np.ndarray, intrinsics: CameraIntrinsics, frame: ManhattanFrame, config: FarFloorConfig,
+               step_m: float = 0.05, min_floor_rows: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """The next room's wall seen through a far doorway, where no run over its floor's colour
+    ends on it: the line parallel to the doorway's wall (``axis``, ``position``, m),
+    ``far_opening_depth_m`` behind it, that best splits the doorway's ``columns`` (N,) in colour
+    ``lab`` (H, W, 3) -- the mean over the unread rows from ``start_rows`` (N,) up to the line
+    (the next room's floor) against that over the line's ``far_opening_band_m[1]`` of wall --
+    by more than ``far_opening_foot_colour`` (a floor and a wall of like colours, which one run
+    over both does not tell apart, differ there on average). Searched in steps of ``step_m``;
+    a column counts where both sides are shown, the floor ``min_floor_rows`` rows deep on
+    average, and a best split at the search's near end is none (it may lie nearer). Returns
+    the columns and their stop rows (the wall's lowest row), or none."""
+    h = lab.shape[0]
+    n = len(columns)
+    rows = np.arange(h, dtype=np.float64)
+    rays_m = pixel_rays_m(np.repeat(columns.astype(np.float64), h), np.tile(rows + 0.5, n), intrinsics, frame)
+    t = depth_to_floor(rays_m, frame).reshape(n, h)
+    with np.errstate(invalid="ignore"):
+        behind = np.where(np.isfinite(t), np.abs(rays_m[:, axis].reshape(n, h) * t) - abs(position), np.inf)
+    depths = np.arange(config.far_opening_depth_m[0], config.far_opening_depth_m[1] + 1e-9, step_m)
+    foot = np.full((len(depths), n), -1)
+    for k in range(n):
+        above = np.arange(int(start_rows[k]) - 1, -1, -1)  # up from the run's start, to a reading
+        stop = np.flatnonzero(~np.isfinite(behind[k, above]) | read[above, columns[k]])
+        above = above[:stop[0]] if len(stop) else above
+        if not len(above):
+            continue
+        at = np.searchsorted(np.maximum.accumulate(behind[k, above]), depths)  # first row up that far behind
+        foot[at < len(above), k] = above[at[at < len(above)]]
+    # The wall's band over each foot: up to far_opening_band_m[1] at the foot's depth.
+    cumulative = np.concatenate([np.zeros((1, n, 3)), np.cumsum(lab[:, columns].astype(np.float64), axis=0)])
+    best, best_step, best_shown = -1, config.far_opening_foot_colour, None
+    for d in range(len(depths)):
+        shown = foot[d] >= 0
+        if shown.sum() < max(config.min_columns, n // 2):
+            continue
+        k = np.flatnonzero(shown)
+        rows_k = foot[d, k]
+        z = t[k, rows_k]
+        top = np.rint(_rows_at_height(columns[k].astype(np.float64), z, np.array([config.far_opening_band_m[1]]),
+                                      intrinsics, frame)[0]).astype(np.int64)
+        top = np.clip(top, 0, rows_k)
+        upto = np.clip(start_rows[k], rows_k + 1, h)
+        over_n, below_n = (rows_k - top).sum(), (upto - rows_k - 1).sum()
+        if over_n < config.min_columns or below_n < min_floor_rows * len(k):
+            continue
+        over = (cumulative[rows_k, k] - cumulative[top, k]).sum(axis=0) / over_n
+        below = (cumulative[upto, k] - cumulative[rows_k + 1, k]).sum(axis=0) / below_n
+        step = float(np.linalg.norm(over - below))
+        if step > best_step:
+            best, best_step, best_shown = d, step, k
+    if best <= 0:  # none, or at the search's near end: the split may lie nearer (on the band)
+        return columns[:0], columns[:0]
+    return columns[best_shown], foot[best, best_shown].astype(np.int64)
 
 
 def _is_doorway(piece: np.ndarray, flanks: list[np.ndarray], alone: bool, columns: np.ndarray,

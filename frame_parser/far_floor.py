@@ -34,7 +34,10 @@ where a wall stands on it. So:
    through two doorways in a row -- the colour over the threshold, unlike the
    wall's beside it, tells the doorway; the run goes on through it, the wall
    keeps the doorway's extent, and the model shows it above the doorway's
-   lintel (:func:`frame_parser.doorways.through_far_openings`).
+   lintel (:func:`frame_parser.doorways.through_far_openings`). So too in an
+   observed wall whose foot lies just past the sensor's reach, its upper part
+   read: the runs ending there make no boundary points, but those on its line
+   are tried for a doorway all the same (``far_opening_edge``).
 
 The layout (Sec. II-F) then counts a far-floor pixel ``layout.far_floor_weight``
 against any wall that would stand in front of it, as it counts a reading
@@ -165,19 +168,28 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     runs = (columns, stop_rows, length)
     columns, stop_rows, t, rays_m, beyond = _boundary_points(columns, stop_rows, length, intrinsics, frame, config,
                                                              far_m, reliable_m)
-    if beyond.sum() < config.min_columns and (~beyond).sum() < config.min_columns:
+    edge = (_on_observed(*runs, intrinsics, frame, walls, config, reliable_m[1], far_m * (1.0 + config.beyond_rel))
+            if config.far_openings and config.far_opening_edge and reliable_m is not None else None)
+    if (beyond.sum() < config.min_columns and (~beyond).sum() < config.min_columns
+            and (edge is None or len(edge[0]) < config.min_columns)):
         return nothing
     points_m = rays_m[:, :2] * t[:, None]
     far, point_wall = far_walls(points_m, walls, config)  # a wall unread in range often goes on beyond it
     lintel_runs: list[tuple[int, float, np.ndarray, np.ndarray]] = []
-    if config.far_openings and (beyond & (point_wall >= 0)).any():
+    if config.far_openings and ((beyond & (point_wall >= 0)).any() or (edge is not None and len(edge[0]))):
         first = len(walls.walls)
         wall_lines = {j: (wall.axis, wall.position_m) for j, wall in enumerate(walls.walls)}
         wall_lines.update({first + k: (axis, position) for k, (axis, position, _) in enumerate(far)})
         lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB)
+        tried = [columns[beyond], stop_rows[beyond], t[beyond], point_wall[beyond]]
+        if edge is not None and len(edge[0]):
+            # Tried apart from the points beyond on the same wall: those in a doorway alone, with
+            # the wall's foot past them, may match its colour (tiles beside a grey wall).
+            apart = first + len(far) + edge[3]
+            wall_lines.update({int(k): wall_lines[int(j)] for k, j in zip(apart, edge[3])})
+            tried = [np.concatenate([a, b]) for a, b in zip(tried, (*edge[:3], apart))]
         replaced, replaced_stops, lintel_runs = through_far_openings(
-            columns[beyond], stop_rows[beyond], t[beyond], point_wall[beyond], wall_lines, read, on_floor, index, other,
-            lab, rays_z, intrinsics, frame, config)
+            *tried, wall_lines, read, on_floor, index, other, lab, rays_z, intrinsics, frame, config)
         if len(replaced):
             # The doorway's threshold still lies on its wall: its points keep the wall's extent.
             threshold_m = points_m[np.isin(columns, replaced) & beyond]
@@ -241,6 +253,30 @@ def _boundary_points(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndar
         unread = down & (t >= reliable_m[0]) & (t <= reliable_m[1])
     keep = beyond | unread
     return columns[keep], stop_rows[keep], t[keep], rays_m[keep], beyond[keep]
+
+
+def _on_observed(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray, intrinsics: CameraIntrinsics,
+                 frame: ManhattanFrame, walls: WallSet, config: FarFloorConfig, near_m: float, far_m: float
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The runs ``columns, stop_rows, length`` that end on the floor between ``near_m`` and
+    ``far_m`` (camera z; past the reliable range, short of a boundary point's) on an observed
+    wall's line (within :func:`line_tolerances`): an observed wall's foot past the sensor's
+    reach, its upper part read -- where a doorway in it may be told by colour
+    (``config.far_opening_edge``). Returns their columns, stop rows, depths (m) and walls
+    (indices into ``walls.walls``)."""
+    rays_m = pixel_rays_m(columns, stop_rows + 0.5, intrinsics, frame)
+    t = depth_to_floor(rays_m, frame)
+    at = np.isfinite(t) & (t > near_m) & (t <= far_m) & (length >= config.min_run_px)
+    points_m = rays_m[:, :2] * np.where(at, t, 0.0)[:, None]
+    tolerance = line_tolerances(points_m, config)
+    wall_of = np.full(len(columns), -1, np.int64)
+    for j, wall in enumerate(walls.walls):
+        if wall.far or not wall.segments_m:
+            continue
+        on = at & (wall_of < 0) & (np.abs(points_m[:, wall.axis] - wall.position_m) <= tolerance[:, wall.axis])
+        wall_of[on] = j
+    keep = wall_of >= 0
+    return columns[keep], stop_rows[keep], t[keep], wall_of[keep]
 
 
 def _local_floor(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray, top: np.ndarray, free: np.ndarray,

@@ -15,13 +15,14 @@ COLOURS = {"floor": (150, 95, 50), "floor_b": (90, 95, 110), "floor_c": (70, 120
            "underside": (115, 100, 85)}
 
 
-def _through(far_door=True, panel=False, next_rgb=COLOURS["next"], seed=0):
+def _through(far_door=True, panel=False, next_rgb=COLOURS["next"], seed=0, far_m=FAR_M, next_floor_rgb=None):
     """Two doorways in a row: the camera of :func:`tests.test_far_floor._rays` faces a wall y =
     2.5 m (read) with a doorway 1.6 m wide; through it, a room's floor up to its back wall y = 5 m,
     beyond the 4.5 m the sensor reads. With ``far_door`` that wall has a doorway (x -0.5 to 0.5 m,
     2 m high, its lintel 0.1 m deep) onto a third room: another floor, its back wall y = 7.5 m in
     ``next_rgb``. ``panel``: no doorway, a dark panel 1 m wide and 0.7 m high on the wall there
-    instead (a low cabinet's front). Returns the frame and the true label per pixel (1 floor, 10
+    instead (a low cabinet's front). ``far_m``, ``next_floor_rgb``: that wall's y instead, the
+    third room's floor's colour instead. Returns the frame and the true label per pixel (1 floor, 10
     the near wall, 11 the wall beyond the range, 12 the next room's back wall, 13 side walls, 2
     the far doorway's lintel seen from below)."""
     k, rays_m = _rays()
@@ -48,14 +49,14 @@ def _through(far_door=True, panel=False, next_rgb=COLOURS["next"], seed=0):
 
     # Room by room: the first room, through the near doorway the second, through the far one the third.
     rooms = [(0.0, NEAR_M, 1.6, "floor", 10, "near", lambda t: door(t, -0.8, 0.8, 2.1)),
-             (NEAR_M, FAR_M, 2.5, "floor_b", 11, "far",
+             (NEAR_M, far_m, 2.5, "floor_b", 11, "far",
               (lambda t: door(t, -0.5, 0.5, 2.0)) if far_door else (lambda t: np.zeros(t.shape, bool))),
-             (FAR_M, NEXT_M, 3.0, "floor_c", 12, "next", lambda t: np.zeros(t.shape, bool))]
+             (far_m, NEXT_M, 3.0, "floor_c", 12, "next", lambda t: np.zeros(t.shape, bool))]
     for y0, y1, half_width, floor, code, wall, opening in rooms:
         in_room = label == 0
         side_t = sides(half_width)
         on_floor = in_room & (floor_t * ry >= y0) & (floor_t * ry < y1) & (floor_t <= side_t)
-        put(on_floor, floor_t, 1, COLOURS[floor])
+        put(on_floor, floor_t, 1, next_floor_rgb if code == 12 and next_floor_rgb is not None else COLOURS[floor])
         put(in_room & (side_t * ry >= y0) & (side_t * ry < y1), side_t, 13, COLOURS["sides"])
         wall_t = plane_y(y1)
         if panel and code == 11:
@@ -131,3 +132,30 @@ def test_a_panel_before_a_wall_beyond_the_range_is_no_doorway():
     blind = dataclasses.replace(config, far_floor=dataclasses.replace(
         config.far_floor, far_opening_high_m=(0.0, 0.0)))
     assert any(w.far and abs(w.position_m) > FAR_M * 1.1 for w in parse_frame(frame, blind, SensorConfig()).walls.walls)
+
+
+def test_the_next_rooms_wall_is_found_on_a_floor_of_its_colour():
+    # The third room's floor a shade off its wall's colour: the run over it climbs the wall (the
+    # noise spans both), but along the wall's foot line the mean colour steps.
+    floor_c = (112, 132, 165)
+    frame, truth = _through(next_floor_rgb=floor_c)
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    share, found = _share(parse, truth == 12, NEXT_M)
+    assert found and share > 0.8
+    no_foot = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, far_opening_foot=False))
+    assert not _share(parse_frame(frame, no_foot, SensorConfig()), truth == 12, NEXT_M)[1]
+
+
+def test_a_doorway_is_found_in_a_wall_whose_foot_the_sensor_does_not_reach():
+    # The wall with the doorway 4.45 m on: read from 0.7 m up (the camera looks down), its
+    # foot and the threshold 4.6 m away, past the sensor's reach but short of a far wall's.
+    far_m = 4.45
+    frame, truth = _through(far_m=far_m)
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    assert any(not w.far and abs(abs(w.position_m) - far_m) < 0.07 * far_m for w in parse.walls.walls)
+    share, found = _share(parse, truth == 12, NEXT_M)
+    assert found and share > 0.8
+    no_edge = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, far_opening_edge=False))
+    assert not _share(parse_frame(frame, no_edge, SensorConfig()), truth == 12, NEXT_M)[1]

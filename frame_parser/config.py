@@ -280,6 +280,11 @@ class WallsConfig:
     blind_merge_m: float = 0.1
     """A backdrop face this near a blind wall, parallel, is the same wall: the blind wall takes the
     face's position and place, m (two hypotheses for one wall split its pixels; ours; 0 = both)."""
+    end_face_m: float = 0.35
+    """An observed wall seen whole (neither end at the image's side) no wider than this -- a wall's
+    end face, its thickness: a door jamb -- has its side face as a hypothesis too: the plane at
+    right angles through its end nearer the camera, running on away from the camera behind it.
+    Seen at a grazing angle, that face reads nothing (ours; 0 = none), m."""
     backdrop_merge_rel: float = 0.04
     """A backdrop face this close to an observed parallel wall on its side of the camera, as a
     fraction of its distance, is that wall and is not added again (ours: two labels for one

@@ -473,6 +473,9 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     centres = 0.5 * (intervals.edges_rad[:-1] + intervals.edges_rad[1:])
     for j, (a0, a1) in blind:  # a blind wall is a hypothesis for its band only
         legal[:, j] &= (centres > a0) & (centres < a1)
+    for j, wall in enumerate(walls.walls):
+        if wall.side_from_m is not None:  # an end face's side face runs on behind the end face only
+            legal[:, j] &= behind_end_face(wall, intervals.direction(centres))
     costs = interval_costs(theta, inside, penalty, intervals, legal)
     transitions = transition_costs(intervals, walls, config, sensor=sensor)
     labels, total = solve_chain(costs, transitions)
@@ -484,6 +487,14 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
         else:
             spans.append((start, end, int(label)))
     return Layout(pixel_wall, costs, labels, total, tuple(spans), ceiling)
+
+
+def behind_end_face(wall, directions_m: np.ndarray) -> np.ndarray:
+    """(n,) bool: the rays ``directions_m`` (n, 2), Manhattan xy, meet the side-face hypothesis
+    ``wall`` (``Wall.side_from_m``) behind its end face, where a side face can be (ours)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        along = wall.position_m / directions_m[:, wall.axis] * directions_m[:, 1 - wall.axis]
+    return np.nan_to_num(along * np.sign(wall.side_from_m), nan=-np.inf) >= abs(wall.side_from_m)
 
 
 def _angular_extent(wall, intervals: Intervals) -> tuple[float, float]:

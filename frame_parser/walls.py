@@ -70,6 +70,10 @@ class Wall:
         A hypothesis where the floor ends on pixels without depth: beyond the sensor's range,
         where the floor seen in colour ends, or within it, on a wall the sensor missed
         (:mod:`frame_parser.far_floor`); ``segments_m`` is the stretch where it does (ours).
+    side_from_m : float or None
+        A hypothesis for the side face of a narrow observed wall, an end face (``walls.end_face_m``):
+        the end face's coordinate along this wall, m, from which the side face runs on away from
+        the camera; the layout gives it no interval nearer than that (ours).
     """
 
     wall_id: int
@@ -83,6 +87,7 @@ class Wall:
     low_segments_m: tuple[tuple[float, float], ...] = ()
     blind: bool = False
     far: bool = False
+    side_from_m: float | None = None
 
     @property
     def normal_m(self) -> np.ndarray:
@@ -260,7 +265,36 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
                                                     config.blind_border_px, config.blind_missing_share):
             walls, position = _blind_takes_face(walls, axis, position, config.blind_merge_m)
             walls.append(Wall(len(walls), axis, position, (segment,), True, (), (0.0, float(top)), 0, blind=True))
+    if config.end_face_m > 0:
+        walls = walls + _side_faces(walls, labels, rotation, config, top)
     return WallSet(tuple(walls), labels)
+
+
+def _side_faces(walls: list[Wall], labels: np.ndarray, camera_from_manhattan: np.ndarray, config: WallsConfig,
+                top_m: float) -> list[Wall]:
+    """Hypothesis walls for the side faces of the observed walls no wider than ``end_face_m``
+    (``WallsConfig.end_face_m``; ``top_m`` their top above the floor): each one's face at right
+    angles through its end nearer the camera along it (none where the camera stands between its
+    ends, or where the image's side cuts either end: ``labels`` (H, W) the walls' pixels), unless an
+    observed wall lies there already (``backdrop_merge_rel``)."""
+    out: list[Wall] = []
+    observed = [wall for wall in walls if not wall.backdrop and wall.segments_m]
+    for wall in observed:
+        s0, s1 = wall.segments_m[0][0], wall.segments_m[-1][1]
+        if s1 - s0 > config.end_face_m or s0 <= 0.0 <= s1:
+            continue
+        position = s0 if s0 > 0 else s1
+        cut = ends_at_image_border(labels == wall.wall_id, wall.segments_m, wall.axis, wall.position_m,
+                                   camera_from_manhattan, 3)
+        if any(cut):  # the image's side, not the wall's end, may bound it: not known narrow
+            continue
+        axis = 1 - wall.axis
+        if abs(position) < 1e-3 or coincides_with_observed(axis, position, observed, config.backdrop_merge_rel,
+                                                               config.backdrop_merge_m):
+            continue
+        out.append(Wall(len(walls) + len(out), axis, float(position), (), True, (), (0.0, float(top_m)), 0,
+                        side_from_m=float(wall.position_m)))
+    return out
 
 
 def _blind_takes_face(walls: list[Wall], axis: int, position_m: float, merge_m: float) -> tuple[list[Wall], float]:

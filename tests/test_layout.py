@@ -808,3 +808,43 @@ def test_a_wall_beside_the_camera_cut_by_the_images_bottom_is_a_wall_however_lit
     off = dataclasses.replace(config, walls=dataclasses.replace(config.walls, bottom_cut_height=False))
     before = parse_frame(frame, off, SensorConfig())
     assert not [w for w in before.walls.observed if not w.far and abs(abs(w.position_m) - 0.9) < 0.05]
+
+
+def _end_face_scene(segment=(0.3, 0.5), mask_columns=(300, 340)):
+    """An observed wall y = 2.5 seen whole along ``segment`` (x, m) -- a wall's end face -- and the
+    far wall y = 4.5, camera at the origin looking along +y; the end face's pixels in ``mask_columns``."""
+    from frame_parser.walls import Wall
+
+    face = Wall(0, 1, 2.5, (segment,), False, (), (0.0, 2.4), 800)
+    far = Wall(1, 1, 4.5, ((-2.0, 2.0),), False, (), (0.0, 2.4), 9000)
+    labels = np.full((480, 640), -1, np.int32)
+    labels[100:400, slice(*mask_columns)] = 0
+    labels[50:300, 0:640] = np.where(labels[50:300, 0:640] < 0, 1, labels[50:300, 0:640])
+    camera_from_manhattan = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # x right, y ahead
+    return [face, far], labels, camera_from_manhattan
+
+
+def test_a_narrow_wall_seen_whole_has_its_side_face_as_a_hypothesis_behind_it():
+    from frame_parser.config import WallsConfig
+    from frame_parser.layout import behind_end_face
+    from frame_parser.walls import _side_faces
+
+    config = WallsConfig(end_face_m=0.35)
+    walls, labels, rotation = _end_face_scene()
+    side, = _side_faces(walls, labels, rotation, config, 2.4)
+    # At right angles through the end nearer the camera, running on behind the end face.
+    assert (side.wall_id, side.axis, side.position_m, side.side_from_m) == (2, 0, 0.3, 2.5)
+    assert side.backdrop and not side.segments_m
+    forward_by = np.array([0.05, 0.2, -0.1])  # angles right of straight ahead, rad
+    directions = np.stack([np.sin(forward_by), np.cos(forward_by)], axis=1)  # Manhattan xy
+    # x = 0.3 is met at y = 0.3 / tan(angle): behind the face (y >= 2.5) below 0.119 rad, never to the left.
+    assert behind_end_face(side, directions).tolist() == [True, False, False]
+    # No side face for: a wider wall, the camera between its ends, an end the image's side may cut,
+    # the switch off, or an observed wall there already.
+    assert _side_faces(*_end_face_scene((0.3, 0.9)), config, 2.4) == []
+    assert _side_faces(*_end_face_scene((-0.1, 0.1)), config, 2.4) == []
+    assert _side_faces(*_end_face_scene(mask_columns=(0, 40)), config, 2.4) == []
+    assert _side_faces(walls, labels, rotation, WallsConfig(end_face_m=0.0), 2.4) == []
+    from frame_parser.walls import Wall
+    beside = Wall(2, 0, 0.31, ((2.6, 4.4),), False, (), (0.0, 2.4), 3000)
+    assert _side_faces(walls + [beside], labels, rotation, config, 2.4) == []

@@ -247,6 +247,10 @@ class WallsConfig:
     count for a plane coloured within this (CIELAB) of the wall behind: the same paint under the
     same light, a jog, whose end out of view is none; furniture differs by 19 or more in our
     renders (ours; 0 = off)."""
+    protrusion_lintel_share: float = 0.5
+    """No plane is furniture that stands under a lintel: in this share of its columns at least, what
+    lies just over its top edge is read, no farther than it and below the ceiling -- a doorway's side,
+    cut at the door's height (ours; 0 = off)."""
     side_face_bins: float = 1.0
     """A side face of furniture may run this many ``bin_m`` beyond it and the wall behind (its
     seen stretch ends at its end bins' outer edges; ours, 0 = ``protrusion_gap_m`` only)."""

@@ -178,6 +178,7 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     walls = []
     at_border: dict[int, tuple[bool, bool]] = {}  # wall index -> its (first, last) end is cut by the image's side
     at_bottom: set[int] = set()  # wall indices the image's bottom border cuts
+    lintel: dict[int, float] = {}  # wall index -> share of its columns under a lintel (narrow walls only)
     runs: list[tuple[np.ndarray, np.ndarray]] = []  # per wall: its points' positions along it, all and low
     for group, group_id in zip(groups, group_of):
         axis = group[0][0]
@@ -216,6 +217,11 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         low = (above_floor >= config.low_band_m[0]) & (above_floor <= config.low_band_m[1])
         index = len(walls)
         labels[mask] = index
+        if config.protrusion_lintel_share > 0 and r1 - r0 <= max(config.protrusion_unlike_m[0],
+                                                                  config.protrusion_width_m[1]):
+            lintel[index] = lintel_fraction(mask, depth_m, points_at, rotation, axis, position, config,
+                                            None if frame.ceiling_height_m is None
+                                            else frame.ceiling_height_m - height)
         if config.protrusion_edge_floor_m >= 0:
             at_border[index] = ends_at_image_border(mask, segments, axis, position, rotation,
                                                    config.protrusion_border_px)
@@ -241,7 +247,9 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             count = np.maximum(np.bincount(flat[has], minlength=len(walls)), 1)
             sums = np.stack([np.bincount(flat[has], lab[has, c].astype(np.float64), len(walls)) for c in range(3)], 1)
             colours = dict(enumerate(sums / count[:, None]))
-        furniture = protrusions(walls, config, frame.ceiling_height_m, at_border, at_bottom, point_ends, colours)
+        under_lintel = {k for k, share in lintel.items() if share >= config.protrusion_lintel_share}
+        furniture = protrusions(walls, config, frame.ceiling_height_m, at_border, at_bottom, point_ends, colours,
+                                under_lintel)
         if furniture:
             walls, labels = _without(walls, labels, furniture)
             kept = [k for k in kept if k not in furniture]
@@ -398,7 +406,7 @@ def ends_at_image_border(mask: np.ndarray, segments: tuple[tuple[float, float], 
 def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float | None = None,
                 at_border: dict[int, tuple[bool, bool]] | None = None, at_bottom: set[int] = frozenset(),
                 point_ends: dict[int, tuple[float, float]] | None = None,
-                colours: dict[int, np.ndarray] | None = None) -> set[int]:
+                colours: dict[int, np.ndarray] | None = None, under_lintel: set[int] = frozenset()) -> set[int]:
     """Walls that are furniture standing in front of a wall seen on both sides of it (ours).
 
     A narrow plane (its observed extent within ``protrusion_width_m``)
@@ -420,7 +428,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
     its ends to the wall behind -- its side faces -- go with it. A plane that
     reaches the seen ceiling is kept (a chimney breast, a column). Paper
     Sec. II-D counts tall cabinets and partitions as walls; the ground truth
-    of a floor plan does not.
+    of a floor plan does not. Nor is one under a lintel (``under_lintel``, wall indices:
+    :func:`lintel_fraction`): a doorway's side.
 
     Returns
     -------
@@ -441,6 +450,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
         if not (width_lo <= n1 - n0 <= width_hi or (wide and colours is not None)):
             continue
         if ceiling_height_m is not None and near.z_range_m[1] > ceiling_height_m - 2 * config.free_top_margin_m:
+            continue
+        if near.wall_id in under_lintel:
             continue
         cut0, cut1 = (at_border or {}).get(near.wall_id, (False, False))
         stands_on_floor = 0 <= config.protrusion_edge_floor_m and (
@@ -708,10 +719,51 @@ def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_at: Callable
     the image; a cabinet, a partition or a person leaves the wall behind it in
     view.
     """
+    band = _over_top(mask, depth_m, points_at, camera_from_manhattan, axis, position, config, band_px)
+    if band is None:
+        return 0.0
+    behind, read, n_columns, _ = band
+    if config.free_top_of_read:
+        # Most of the band's readings lie behind, and a quarter of it at least is read: a wall behind
+        # in the sensor's dropout ramp leaves gaps that are no evidence either way.
+        counts = read.sum(axis=0)
+        free = (behind.sum(axis=0) > 0.5 * counts) & (counts >= 0.25 * len(read))
+    else:
+        free = behind.mean(axis=0) > 0.5
+    return float(free.sum() / n_columns)
+
+
+def lintel_fraction(mask: np.ndarray, depth_m: np.ndarray, points_at: Callable[[np.ndarray], np.ndarray],
+                    camera_from_manhattan: np.ndarray, axis: int, position: float, config: WallsConfig,
+                    ceiling_z_m: float | None = None, band_px: tuple[int, int] = (3, 10)) -> float:
+    """Share of a plane's image columns in which what lies just over its top edge is no farther than
+    the plane (within ``free_top_margin_m``) and under the ceiling: most of the band above read,
+    and read there -- a lintel over a doorway's side, where furniture leaves the wall behind it in
+    view, or the ceiling close over it (ours).
+
+    ``ceiling_z_m``: the ceiling's height above the camera, m (None: unknown; no test). The same
+    band as :func:`free_top_fraction`; columns whose top it cannot examine count as not.
+    """
+    band = _over_top(mask, depth_m, points_at, camera_from_manhattan, axis, position, config, band_px)
+    if band is None:
+        return 0.0
+    behind, read, n_columns, z_m = band
+    front = read & ~behind
+    if ceiling_z_m is not None:
+        front &= z_m < ceiling_z_m - 2 * config.free_top_margin_m
+    counts = read.sum(axis=0)
+    covered = (front.sum(axis=0) > 0.5 * counts) & (counts >= 0.5 * len(read))
+    return float(covered.sum() / n_columns)
+
+
+def _over_top(mask, depth_m, points_at, camera_from_manhattan, axis, position, config, band_px):
+    """The band over a plane's top edge (:func:`free_top_fraction`): per examined column, which of its
+    pixels lie behind the plane and which are read, (band, C) bool each, the plane's column count,
+    and the pixels' heights above the camera, (band, C) m; None when no column is examined."""
     h, w = mask.shape
     columns = np.flatnonzero(mask.any(axis=0))
     if len(columns) == 0:
-        return 0.0
+        return None
     top = np.argmax(mask[:, columns], axis=0)
     near, far = band_px
     examined = top >= far
@@ -720,24 +772,19 @@ def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_at: Callable
         # is a vertical edge seen at a slant (a wall's end beside a doorway), and above it lies what is beyond.
         examined &= np.abs(np.gradient(top.astype(np.float64), columns)) <= 1.0
     if not examined.any():
-        return 0.0
+        return None
     cols = columns[examined]
     rows = top[examined][None, :] - np.arange(near, far + 1)[:, None]  # (band, C)
     depth = depth_m[rows, cols[None, :]]
     # Depth of the plane itself along those rays: (distance to the plane) scaled per ray.
-    along_c = points_at(rows * w + cols[None, :]) @ camera_from_manhattan[:, axis]
+    points_m = points_at(rows * w + cols[None, :]) @ camera_from_manhattan  # (band, C, 3)
+    along_c = points_m[..., axis]
     along = along_c / np.where(depth > 0, depth, 1.0)  # ray component per unit depth
     with np.errstate(divide="ignore", invalid="ignore"):
         plane_depth = position / along
-    behind = (depth > 0) & (depth > plane_depth + config.free_top_margin_m) & (plane_depth > 0)
-    if config.free_top_of_read:
-        # Most of the band's readings lie behind, and a quarter of it at least is read: a wall behind
-        # in the sensor's dropout ramp leaves gaps that are no evidence either way.
-        read = (depth > 0).sum(axis=0)
-        free = (behind.sum(axis=0) > 0.5 * read) & (read >= 0.25 * len(rows))
-    else:
-        free = behind.mean(axis=0) > 0.5
-    return float(free.sum() / len(columns))
+    read = depth > 0
+    behind = read & (depth > plane_depth + config.free_top_margin_m) & (plane_depth > 0)
+    return behind, read, len(columns), points_m[..., 2]
 
 
 def unseen_near_top(mask: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics,

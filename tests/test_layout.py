@@ -540,6 +540,26 @@ def test_a_board_is_seen_over_where_the_readings_above_it_lie_behind_however_spa
     assert free_top_fraction(mask, steep, lambda p: k.backproject_pixels(steep, p), level, 1, 2.0, old) == 0.0
 
 
+def test_a_face_under_a_lintel_is_a_doorway_side_not_furniture():
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import lintel_fraction, protrusions
+
+    config = WallsConfig()
+
+    def share(behind_m, read_every=1, ceiling_z_m=None):
+        k, level, depth, mask = _board_view(np.full(100, 150), behind_m=behind_m, read_every=read_every)
+        return lintel_fraction(mask, depth, lambda p: k.backproject_pixels(depth, p), level, 1, 2.0, config,
+                               ceiling_z_m)
+
+    # What lies just over its top (0.35-0.4 m above the camera) is read at its depth: a lintel.
+    assert share(2.1) == pytest.approx(1.0) and share(2.1, ceiling_z_m=2.0) == pytest.approx(1.0)
+    # Not: the wall behind seen over it, too few readings, or the ceiling itself close over it.
+    assert share(3.0) == 0.0 and share(2.1, read_every=4) == 0.0 and share(2.1, ceiling_z_m=0.6) == 0.0
+    # The furniture rule leaves a face under a lintel a wall (and so its side face too).
+    assert protrusions(_cabinet_scene(0.6), config) == {0, 2}
+    assert protrusions(_cabinet_scene(0.6), config, under_lintel={0}) == set()
+
+
 def test_tall_furniture_in_a_corner_it_does_not_touch_is_furniture():
     import dataclasses
 

@@ -284,7 +284,7 @@ class WallsConfig:
     blind_merge_m: float = 0.1
     """A backdrop face this near a blind wall, parallel, is the same wall: the blind wall takes the
     face's position and place, m (two hypotheses for one wall split its pixels; ours; 0 = both)."""
-    end_face_m: float = 0.35
+    end_face_m: float = 0.25
     """An observed wall seen whole (neither end at the image's side) no wider than this -- a wall's
     end face, its thickness: a door jamb -- has its side face as a hypothesis too: the plane at
     right angles through its end nearer the camera, running on away from the camera behind it.

@@ -473,9 +473,10 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
     centres = 0.5 * (intervals.edges_rad[:-1] + intervals.edges_rad[1:])
     for j, (a0, a1) in blind:  # a blind wall is a hypothesis for its band only
         legal[:, j] &= (centres > a0) & (centres < a1)
+    directions = intervals.direction(centres)
     for j, wall in enumerate(walls.walls):
         if wall.side_from_m is not None:  # an end face's side face runs on behind the end face only
-            legal[:, j] &= behind_end_face(wall, intervals.direction(centres))
+            legal[:, j] &= behind_end_face(wall, directions)
     costs = interval_costs(theta, inside, penalty, intervals, legal)
     transitions = transition_costs(intervals, walls, config, sensor=sensor)
     labels, total = solve_chain(costs, transitions)

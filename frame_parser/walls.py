@@ -206,7 +206,8 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         cut_below = config.bottom_cut_height and bool(mask[-3:].any())
         if z1 < config.min_top_m or (z1 - z0 < config.min_height_m and not spans and not cut_below):
             continue
-        if free_top_fraction(mask, depth_m, points_at, rotation, axis, position, config) > config.max_free_top_fraction:
+        band = _over_top(mask, depth_m, points_at, rotation, axis, position, config)  # seen over / under a lintel
+        if _free_share(band, config) > config.max_free_top_fraction:
             continue
         segments = wall_segments(run, config, weight=step)
         if not segments:  # a narrow wall (a door jamb seen at a slant): its one short stretch is its segment
@@ -219,9 +220,8 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         labels[mask] = index
         if config.protrusion_lintel_share > 0 and r1 - r0 <= max(config.protrusion_unlike_m[0],
                                                                   config.protrusion_width_m[1]):
-            lintel[index] = lintel_fraction(mask, depth_m, points_at, rotation, axis, position, config,
-                                            None if frame.ceiling_height_m is None
-                                            else frame.ceiling_height_m - height)
+            lintel[index] = _lintel_share(band, config, None if frame.ceiling_height_m is None
+                                          else frame.ceiling_height_m - height)
         if config.protrusion_edge_floor_m >= 0:
             at_border[index] = ends_at_image_border(mask, segments, axis, position, rotation,
                                                    config.protrusion_border_px)
@@ -719,7 +719,12 @@ def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_at: Callable
     the image; a cabinet, a partition or a person leaves the wall behind it in
     view.
     """
-    band = _over_top(mask, depth_m, points_at, camera_from_manhattan, axis, position, config, band_px)
+    return _free_share(_over_top(mask, depth_m, points_at, camera_from_manhattan, axis, position, config, band_px),
+                       config)
+
+
+def _free_share(band, config: WallsConfig) -> float:
+    """:func:`free_top_fraction` from the band :func:`_over_top` gave."""
     if band is None:
         return 0.0
     behind, read, n_columns, _ = band
@@ -744,7 +749,12 @@ def lintel_fraction(mask: np.ndarray, depth_m: np.ndarray, points_at: Callable[[
     ``ceiling_z_m``: the ceiling's height above the camera, m (None: unknown; no test). The same
     band as :func:`free_top_fraction`; columns whose top it cannot examine count as not.
     """
-    band = _over_top(mask, depth_m, points_at, camera_from_manhattan, axis, position, config, band_px)
+    return _lintel_share(_over_top(mask, depth_m, points_at, camera_from_manhattan, axis, position, config,
+                                   band_px), config, ceiling_z_m)
+
+
+def _lintel_share(band, config: WallsConfig, ceiling_z_m: float | None) -> float:
+    """:func:`lintel_fraction` from the band :func:`_over_top` gave."""
     if band is None:
         return 0.0
     behind, read, n_columns, z_m = band
@@ -756,7 +766,7 @@ def lintel_fraction(mask: np.ndarray, depth_m: np.ndarray, points_at: Callable[[
     return float(covered.sum() / n_columns)
 
 
-def _over_top(mask, depth_m, points_at, camera_from_manhattan, axis, position, config, band_px):
+def _over_top(mask, depth_m, points_at, camera_from_manhattan, axis, position, config, band_px=(3, 10)):
     """The band over a plane's top edge (:func:`free_top_fraction`): per examined column, which of its
     pixels lie behind the plane and which are read, (band, C) bool each, the plane's column count,
     and the pixels' heights above the camera, (band, C) m; None when no column is examined."""

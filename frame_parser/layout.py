@@ -622,15 +622,40 @@ def _render_pixels(column_x, row_y, rotation, side, span_wall, span_position, sp
                    ceiling_height, above_camera, labels, depth):  # pragma: no cover - compiled
     """Fill ``labels`` and ``depth`` (H, W) pixel by pixel; see :func:`render_layout`."""
     u, v = column_x.astype(np.float32), row_y.astype(np.float32)
+    width = labels.shape[1]
+    span_of = np.empty(width + 1, np.int64)
     for row in range(labels.shape[0]):
         ray_row = np.empty(3, np.float32)
         for k in range(3):
             ray_row[k] = v[row] * rotation[1, k] + rotation[2, k]
-        for col in range(labels.shape[1]):
-            span = 0
-            for s in range(side.shape[0]):  # the last span starting at or before the ray (the first if none)
-                if column_x[col] * side[s, 0] >= -(row_y[row] * side[s, 1] + side[s, 2]):
-                    span += 1
+        # The last span starting at or before each column's ray (the first if none): the number of
+        # starts whose test x * a >= b holds. ``column_x`` grows with the column, and so (rounding
+        # is monotonic) does x * a for a > 0 (falls for a < 0): each start's test holds on a run of
+        # columns from one end, found by bisection, and the counts are a running sum.
+        span_of[:] = 0
+        for s in range(side.shape[0]):
+            bound = -(row_y[row] * side[s, 1] + side[s, 2])
+            lo, hi = 0, width  # the first column of the run (a > 0) or the first past it (a <= 0)
+            if side[s, 0] > 0:
+                while lo < hi:
+                    mid = (lo + hi) // 2
+                    if column_x[mid] * side[s, 0] >= bound:
+                        hi = mid
+                    else:
+                        lo = mid + 1
+                span_of[lo] += 1
+            else:
+                while lo < hi:
+                    mid = (lo + hi) // 2
+                    if column_x[mid] * side[s, 0] >= bound:
+                        lo = mid + 1
+                    else:
+                        hi = mid
+                span_of[0] += 1
+                span_of[lo] -= 1
+        span = 0
+        for col in range(width):
+            span += span_of[col]
             ray_x = u[col] * rotation[0, 0] + ray_row[0]
             ray_y = u[col] * rotation[0, 1] + ray_row[1]
             ray_z = u[col] * rotation[0, 2] + ray_row[2]

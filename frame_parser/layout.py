@@ -571,8 +571,8 @@ def show_walls_in_front(labels: np.ndarray, depth_m: np.ndarray, readings_m: np.
     unobserved = np.zeros(LABEL_WALL0 + len(walls.walls), bool)
     unobserved[LABEL_WALL0:] = [wall.backdrop for wall in walls.walls]
     on = walls.labels
-    rows, cols = np.nonzero((on >= 0) & (readings_m > 0) & unobserved[np.minimum(labels, len(unobserved) - 1)]
-                            & (readings_m < depth_m * (1.0 - tolerance_rel)))
+    rows, cols = np.nonzero(_in_front_of_unobserved(on, readings_m, labels, depth_m, unobserved,
+                                                    np.float32(1.0 - tolerance_rel)))
     if not len(rows):
         return
     wall = on[rows, cols]
@@ -677,6 +677,22 @@ def _render_pixels(column_x, row_y, rotation, side, span_wall, span_position, sp
                 if t_ceiling > 0 and t_ceiling < t_wall:
                     labels[row, col] = LABEL_CEILING
                     depth[row, col] = t_ceiling
+
+
+@numba.njit(cache=True, nogil=True)
+def _in_front_of_unobserved(on, readings_m, labels, depth_m, unobserved, keep):  # pragma: no cover - compiled
+    """(H, W) bool: :func:`show_walls_in_front`'s candidates -- on an observed wall's pixels
+    (``on`` >= 0), read, where the model shows an ``unobserved`` label (indexed by label, the
+    last entry standing for any higher one), the reading nearer than ``keep`` times its depth."""
+    out = np.zeros(on.shape, np.bool_)
+    last = len(unobserved) - 1
+    for row in range(on.shape[0]):
+        for col in range(on.shape[1]):
+            reading = readings_m[row, col]
+            if (on[row, col] >= 0 and reading > 0 and unobserved[min(labels[row, col], last)]
+                    and reading < depth_m[row, col] * keep):
+                out[row, col] = True
+    return out
 
 
 @numba.njit(cache=True, nogil=True)

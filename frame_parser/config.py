@@ -289,6 +289,16 @@ class WallsConfig:
     end face, its thickness: a door jamb -- has its side face as a hypothesis too: the plane at
     right angles through its end nearer the camera, running on away from the camera behind it.
     Seen at a grazing angle, that face reads nothing (ours; 0 = none), m."""
+    reveal_depth_m: float = 0.25
+    """An observed wall wider than ``end_face_m`` whose end nearer the camera along it lies inside
+    the image has its reveal there as a hypothesis: the plane at right angles through that end,
+    from the wall back this far behind it -- a doorway's side, the wall's thickness, unread at a
+    grazing angle. Its far end is an interval end point and a seen end for the discontinuity
+    penalty (``layout.observed_break_weight``) (ours; 0 = none), m."""
+    reveal_free_share: float = 0.5
+    """... when at least this share of the pixels just beyond that end in the image read nothing or
+    read past the wall (:func:`frame_parser.walls.free_beyond_end`): not an end where something
+    in front hides the wall."""
     backdrop_merge_rel: float = 0.04
     """A backdrop face this close to an observed parallel wall on its side of the camera, as a
     fraction of its distance, is that wall and is not added again (ours: two labels for one

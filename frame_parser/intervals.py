@@ -116,7 +116,8 @@ def field_of_view(intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarra
 
 def divide_field_of_view(intrinsics: CameraIntrinsics, frame: ManhattanFrame, walls: WallSet,
                          config: IntervalsConfig) -> Intervals:
-    """End points from wall segments and perpendicular-wall intersections, sorted (Sec. II-E)."""
+    """End points from wall segments and perpendicular-wall intersections, sorted (Sec. II-E);
+    also where a reveal hypothesis ends (``Wall.side_end_m``; ours)."""
     forward, right = horizontal_axes(frame.camera_from_manhattan)
     lo, hi = field_of_view(intrinsics, frame.camera_from_manhattan, forward, right)
     points = []
@@ -127,6 +128,11 @@ def divide_field_of_view(intrinsics: CameraIntrinsics, frame: ManhattanFrame, wa
                 point[wall.axis] = wall.position_m
                 point[1 - wall.axis] = s
                 points.append(point)
+        if wall.side_end_m is not None:  # where a reveal ends (ours)
+            point = np.zeros(2)
+            point[wall.axis] = wall.position_m
+            point[1 - wall.axis] = wall.side_end_m
+            points.append(point)
     x_walls = [w for w in walls.walls if w.axis == 0]
     y_walls = [w for w in walls.walls if w.axis == 1]
     for a in x_walls:

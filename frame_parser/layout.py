@@ -331,14 +331,17 @@ def observed_ends(intervals: Intervals, walls: WallSet, tolerance_rad: float, lo
 
     ``low``: the ends of its lower-part stretches (``Wall.low_segments_m``: the sides of a doorway
     under a lintel) count too. An end of an observed wall nearer than ``nearest_m`` (horizontally)
-    is where the sensor stops reading it and does not count (a wall beside the camera).
+    is where the sensor stops reading it and does not count (a wall beside the camera). A reveal
+    hypothesis (``Wall.side_end_m``) ends at the wall it belongs to and at its depth's end (ours).
     """
     junctions = intervals.edges_rad[:-1]
     out = np.zeros((len(junctions), len(walls.walls)), bool)
     for j, wall in enumerate(walls.walls):
-        if not wall.segments_m:
-            continue
         stretches = wall.segments_m + (wall.low_segments_m if low else ())
+        if wall.side_end_m is not None:  # a reveal hypothesis ends where it is built to
+            stretches += ((wall.side_from_m, wall.side_end_m),)
+        if not stretches:
+            continue
         points = np.zeros((2 * len(stretches), 2))
         points[:, wall.axis] = wall.position_m
         points[:, 1 - wall.axis] = np.ravel(stretches)
@@ -492,10 +495,12 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
 
 def behind_end_face(wall, directions_m: np.ndarray) -> np.ndarray:
     """(n,) bool: the rays ``directions_m`` (n, 2), Manhattan xy, meet the side-face hypothesis
-    ``wall`` (``Wall.side_from_m``) behind its end face, where a side face can be (ours)."""
+    ``wall`` (``Wall.side_from_m``) behind its end face, where a side face can be -- no farther
+    than ``Wall.side_depth_m`` behind it, when set (a reveal; ours)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         along = wall.position_m / directions_m[:, wall.axis] * directions_m[:, 1 - wall.axis]
-    return np.nan_to_num(along * np.sign(wall.side_from_m), nan=-np.inf) >= abs(wall.side_from_m)
+    behind = np.nan_to_num(along * np.sign(wall.side_from_m), nan=-np.inf) - abs(wall.side_from_m)
+    return (behind >= 0) & (behind <= (np.inf if wall.side_depth_m is None else wall.side_depth_m))
 
 
 def _angular_extent(wall, intervals: Intervals) -> tuple[float, float]:

@@ -74,6 +74,9 @@ class Wall:
         A hypothesis for the side face of a narrow observed wall, an end face (``walls.end_face_m``):
         the end face's coordinate along this wall, m, from which the side face runs on away from
         the camera; the layout gives it no interval nearer than that (ours).
+    side_depth_m : float or None
+        With ``side_from_m``: the side face ends this far behind the end face, m -- a wall's
+        reveal at a doorway, its thickness (``walls.reveal_depth_m``); None: it runs on (ours).
     """
 
     wall_id: int
@@ -88,6 +91,14 @@ class Wall:
     blind: bool = False
     far: bool = False
     side_from_m: float | None = None
+    side_depth_m: float | None = None
+
+    @property
+    def side_end_m(self) -> float | None:
+        """Where a side face of limited depth (``side_depth_m``) ends along it, m; else None."""
+        if self.side_from_m is None or self.side_depth_m is None:
+            return None
+        return self.side_from_m + float(np.sign(self.side_from_m)) * self.side_depth_m
 
     @property
     def normal_m(self) -> np.ndarray:
@@ -274,35 +285,82 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             walls, position = _blind_takes_face(walls, axis, position, config.blind_merge_m)
             walls.append(Wall(len(walls), axis, position, (segment,), True, (), (0.0, float(top)), 0, blind=True))
     if config.end_face_m > 0:
-        walls = walls + _side_faces(walls, labels, rotation, config, top)
+        walls = walls + _side_faces(walls, labels, rotation, config, top, depth_m, intrinsics)
     return WallSet(tuple(walls), labels)
 
 
 def _side_faces(walls: list[Wall], labels: np.ndarray, camera_from_manhattan: np.ndarray, config: WallsConfig,
-                top_m: float) -> list[Wall]:
+                top_m: float, depth_m: np.ndarray | None = None, intrinsics: CameraIntrinsics | None = None
+                ) -> list[Wall]:
     """Hypothesis walls for the side faces of the observed walls no wider than ``end_face_m``
     (``WallsConfig.end_face_m``; ``top_m`` their top above the floor): each one's face at right
     angles through its end nearer the camera along it (none where the camera stands between its
     ends, or where the image's side cuts either end: ``labels`` (H, W) the walls' pixels), unless an
-    observed wall lies there already (``backdrop_merge_rel``)."""
+    observed wall lies there already (``backdrop_merge_rel``). With ``reveal_depth_m``, a wider
+    wall has one too, ``reveal_depth_m`` deep, its reveal, where the image's side does not cut that
+    end and the view goes on past it (:func:`free_beyond_end` at least ``reveal_free_share``;
+    ``depth_m`` (H, W) the frame's depth, m, and ``intrinsics`` for it; None: no reveals)."""
     out: list[Wall] = []
     observed = [wall for wall in walls if not wall.backdrop and wall.segments_m]
     for wall in observed:
         s0, s1 = wall.segments_m[0][0], wall.segments_m[-1][1]
-        if s1 - s0 > config.end_face_m or s0 <= 0.0 <= s1:
+        narrow = s1 - s0 <= config.end_face_m
+        if not (narrow or config.reveal_depth_m > 0) or s0 <= 0.0 <= s1:
             continue
         position = s0 if s0 > 0 else s1
-        cut = ends_at_image_border(labels == wall.wall_id, wall.segments_m, wall.axis, wall.position_m,
-                                   camera_from_manhattan, 3)
-        if any(cut):  # the image's side, not the wall's end, may bound it: not known narrow
+        mask = labels == wall.wall_id
+        cut = ends_at_image_border(mask, wall.segments_m, wall.axis, wall.position_m, camera_from_manhattan, 3)
+        if narrow and any(cut):  # the image's side, not the wall's end, may bound it: not known narrow
             continue
+        if not narrow and (cut[0 if s0 > 0 else 1] or depth_m is None  # a reveal where the image's side cuts: unknown
+                           or free_beyond_end(mask, depth_m, intrinsics, camera_from_manhattan, wall, position)
+                           < config.reveal_free_share):
+            continue  # (or beyond that end something nearer hides it: an end by occlusion, not the wall's)
         axis = 1 - wall.axis
         if abs(position) < 1e-3 or coincides_with_observed(axis, position, observed, config.backdrop_merge_rel,
                                                                config.backdrop_merge_m):
             continue
         out.append(Wall(len(walls) + len(out), axis, float(position), (), True, (), (0.0, float(top_m)), 0,
-                        side_from_m=float(wall.position_m)))
+                        side_from_m=float(wall.position_m), side_depth_m=None if narrow else config.reveal_depth_m))
     return out
+
+
+def free_beyond_end(mask: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics,
+                    camera_from_manhattan: np.ndarray, wall: Wall, end_m: float, band_px: tuple[int, int] = (3, 10),
+                    margin_rel: float = 0.05) -> float:
+    """The share of the pixels just beyond a wall's end in the image (``band_px`` columns past its
+    pixels' edge on that side, in every row it has pixels; ``mask`` (H, W) bool) that read nothing
+    or read farther than the wall's plane along their rays (by ``margin_rel``): beyond a wall's
+    own end the view goes on past it, beyond an end where something stands in front of it, it
+    does not (ours). ``end_m``: the end's coordinate along the wall, m."""
+    h, w = mask.shape
+    rows = np.flatnonzero(mask.any(axis=1))
+    if not len(rows):
+        return 0.0
+    ends_m = np.zeros((2, 3))  # this end, then the other
+    ends_m[:, wall.axis] = wall.position_m
+    ends_m[0, 1 - wall.axis] = end_m
+    ends_m[1, 1 - wall.axis] = wall.segments_m[-1][1] if end_m == wall.segments_m[0][0] else wall.segments_m[0][0]
+    ends_c = ends_m @ camera_from_manhattan.T  # at the camera's height: only the image column matters
+    if not np.all(ends_c[:, 2] > 1e-6):
+        return 0.0
+    end_right = ends_c[0, 0] / ends_c[0, 2] > ends_c[1, 0] / ends_c[1, 2]
+    sub = mask[rows]
+    edge = (w - 1 - np.argmax(sub[:, ::-1], axis=1)) if end_right else np.argmax(sub, axis=1)
+    offsets = np.arange(band_px[0], band_px[1] + 1)
+    cols = edge[:, None] + (offsets if end_right else -offsets)[None, :]
+    rr = np.broadcast_to(rows[:, None], cols.shape)
+    inside = (cols >= 0) & (cols < w)
+    rr, cols = rr[inside], cols[inside]
+    if not len(cols):
+        return 0.0
+    rays_m = np.stack([(cols - intrinsics.cx) / intrinsics.fx, (rr - intrinsics.cy) / intrinsics.fy,
+                       np.ones(len(cols))], axis=1) @ camera_from_manhattan
+    with np.errstate(divide="ignore", invalid="ignore"):
+        plane = wall.position_m / rays_m[:, wall.axis]
+    reading = depth_m[rr, cols]
+    beyond = (reading <= 0) | ~(plane > 0) | (reading > plane * (1.0 + margin_rel))
+    return float(beyond.mean())
 
 
 def _blind_takes_face(walls: list[Wall], axis: int, position_m: float, merge_m: float) -> tuple[list[Wall], float]:

@@ -868,3 +868,65 @@ def test_a_narrow_wall_seen_whole_has_its_side_face_as_a_hypothesis_behind_it():
     from frame_parser.walls import Wall
     beside = Wall(2, 0, 0.31, ((2.6, 4.4),), False, (), (0.0, 2.4), 3000)
     assert _side_faces(walls + [beside], labels, rotation, config, 2.4) == []
+
+
+def _reveal_scene(beyond_depth_m, columns=(383, 635)):
+    """A wall y = 2.5 from x = 0.3 to 1.5, camera at the origin looking along +y (x right), its
+    pixels in ``columns``; the pixels left of it read ``beyond_depth_m`` (0: nothing)."""
+    from frame_parser.walls import Wall
+
+    intrinsics = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    wall = Wall(0, 1, 2.5, ((0.3, 1.5),), False, (), (0.0, 2.4), 50000)
+    labels = np.full((480, 640), -1, np.int32)
+    labels[100:400, slice(*columns)] = 0
+    depth_m = np.zeros((480, 640), np.float32)
+    depth_m[100:400, slice(*columns)] = 2.5
+    depth_m[100:400, :columns[0]] = beyond_depth_m
+    camera_from_manhattan = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+    return [wall], labels, camera_from_manhattan, depth_m, intrinsics
+
+
+def test_a_wide_wall_ending_in_view_has_its_reveal_as_a_hypothesis_where_the_view_goes_on_past_it():
+    from frame_parser.config import WallsConfig
+    from frame_parser.layout import behind_end_face
+    from frame_parser.walls import _side_faces, free_beyond_end
+
+    config = WallsConfig(end_face_m=0.25, reveal_depth_m=0.25)
+    walls, labels, rotation, depth_m, intrinsics = _reveal_scene(4.5)  # the far wall beyond the end
+    assert free_beyond_end(labels == 0, depth_m, intrinsics, rotation, walls[0], 0.3) == 1.0
+    reveal, = _side_faces(walls, labels, rotation, config, 2.4, depth_m, intrinsics)
+    # At right angles through the end nearer the camera, from the wall 0.25 m back.
+    assert (reveal.axis, reveal.position_m, reveal.side_from_m, reveal.side_depth_m) == (0, 0.3, 2.5, 0.25)
+    assert reveal.side_end_m == pytest.approx(2.75)
+    # Rays meet x = 0.3 at y = 0.3 / tan(angle): 2.5 to 2.75 between 0.1086 and 0.1194 rad.
+    angles = np.array([0.105, 0.112, 0.118, 0.125])
+    directions = np.stack([np.sin(angles), np.cos(angles)], axis=1)
+    assert behind_end_face(reveal, directions).tolist() == [False, True, True, False]
+    # Unread past the end (a grazing reveal, a far room) counts as the view going on too.
+    assert _side_faces(*_reveal_scene(0.0)[:3], config, 2.4, *_reveal_scene(0.0)[3:])
+    # None where something in front hides the end, where the image's side cuts it, with the
+    # switch off, or with no depth to look at.
+    occluded = _reveal_scene(1.0)
+    assert free_beyond_end(occluded[1] == 0, occluded[3], occluded[4], occluded[2], walls[0], 0.3) == 0.0
+    assert _side_faces(*occluded[:3], config, 2.4, *occluded[3:]) == []
+    cut = _reveal_scene(4.5, columns=(0, 635))
+    assert _side_faces(*cut[:3], config, 2.4, *cut[3:]) == []
+    assert _side_faces(walls, labels, rotation, WallsConfig(end_face_m=0.25, reveal_depth_m=0.0), 2.4, depth_m,
+                       intrinsics) == []
+    assert _side_faces(walls, labels, rotation, config, 2.4) == []
+
+
+def test_a_reveal_ends_an_interval_and_its_end_is_a_seen_end():
+    from frame_parser.intervals import Intervals
+    from frame_parser.layout import observed_ends
+    from frame_parser.walls import Wall, WallSet
+
+    wall = Wall(0, 1, 2.5, ((0.3, 1.5),), False, (), (0.0, 2.4), 50000)
+    reveal = Wall(1, 0, 0.3, (), True, (), (0.0, 2.4), 0, side_from_m=2.5, side_depth_m=0.25)
+    far = Wall(2, 1, 4.5, (), True, (), (0.0, 2.4), 0)
+    corner, end = np.arctan2(0.3, 2.5), np.arctan2(0.3, 2.75)
+    intervals = Intervals(np.array([-0.5, end, corner, 0.5]), np.array([0.0, 1.0]), np.array([1.0, 0.0]), (-0.5, 0.5))
+    ends = observed_ends(intervals, WallSet((wall, reveal, far), np.zeros((1, 1), np.int32)), np.radians(0.35))
+    # Junctions before intervals 1 (the reveal's depth ends) and 2 (its corner with the wall).
+    assert ends[:, 1].tolist() == [False, True, True]
+    assert ends[:, 0].tolist() == [False, False, True] and not ends[:, 2].any()

@@ -228,8 +228,8 @@ class WallsConfig:
     """... and so does an end beside which a room wall stands, reaching back to the wall behind, not
     touching the end but near enough that the corner between is hidden (a cabinet in a corner; ours)."""
     protrusion_corner_past_face: bool = True
-    """... where that room wall is seen past the plane's depth at least, the rest of it hidden
-    behind the plane (ours; false: seen back to the wall behind)."""
+    """... where that room wall is seen to the plane's depth at least (within ``protrusion_gap_m``),
+    the rest of it hidden behind the plane (ours; false: seen back to the wall behind)."""
     protrusion_corner_at_points: bool = True
     """... the plane's ends, for these two corner tests, where its points end
     (``segment_end_percentile``), not its segments' bins, up to a bin or more beyond (ours)."""

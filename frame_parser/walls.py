@@ -612,8 +612,8 @@ def _hidden_corner(near: Wall, back: Wall, walls: list[Wall], gap: float, reach0
             continue
         s0, s1 = sorted((side.segments_m[0][0] * sign, side.segments_m[-1][1] * sign))
         # It must run from the face's depth back to the wall behind -- or, with ``past_face``, on
-        # past the face's depth at least (the rest hidden behind the face itself).
-        reach = abs(near.position_m) + gap if past_face else abs(back.position_m) - gap
+        # to the face's depth at least, within ``gap`` (the rest hidden behind the face itself).
+        reach = abs(near.position_m) - gap if past_face else abs(back.position_m) - gap
         if s0 > abs(near.position_m) + gap or s1 < reach:
             continue
         first |= gap < n0 - side.position_m <= reach0

@@ -585,6 +585,8 @@ def test_tall_furniture_in_a_corner_it_does_not_touch_is_furniture():
     # ... but one seen past the face's depth is, the rest of it hidden behind the cabinet.
     hidden = dataclasses.replace(room_wall, segments_m=((1.0, 2.8),))
     assert protrusions(corner + [hidden], config) == {0, 2}
+    # Seen to within protrusion_gap_m of the face's depth (the face's own side hides the rest) counts.
+    assert protrusions(corner + [dataclasses.replace(room_wall, segments_m=((1.0, 2.45),))], config) == {0, 2}
     assert protrusions(corner + [hidden], dataclasses.replace(config, protrusion_corner_past_face=False)) == set()
     # Its bins reach 0.8 but its points end at 0.65: a room wall at 0.85 is 0.2 m beyond, a corner.
     beside = dataclasses.replace(room_wall, position_m=0.85)

@@ -333,7 +333,7 @@ def free_beyond_end(mask: np.ndarray, depth_m: np.ndarray, intrinsics: CameraInt
     or read farther than the wall's plane along their rays (by ``margin_rel``): beyond a wall's
     own end the view goes on past it, beyond an end where something stands in front of it, it
     does not (ours). ``end_m``: the end's coordinate along the wall, m."""
-    h, w = mask.shape
+    w = mask.shape[1]
     rows = np.flatnonzero(mask.any(axis=1))
     if not len(rows):
         return 0.0

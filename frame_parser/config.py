@@ -452,6 +452,32 @@ class FarFloorConfig:
     face_keep_share: float = 0.5
     """A wall whose points keep their faces less often than this after the colour test keeps none:
     furniture (a desk's legs, a chair's) with the wall showing over and between it."""
+    bare_stop: bool = True
+    """A floor-coloured stretch without depth that lacks the floor's texture -- no edgel where a
+    textured floor's grout lines or boards would show several -- is a wall's face, not floor: a
+    run of far floor stops at its foot (ours; :mod:`frame_parser.floor_texture`). A pale wall
+    over pale tiles looks like the floor in colour and the run went on up it."""
+    bare_textured_share: float = 0.5
+    """The floor is textured when at least this share of its columns (with 10 floor readings or
+    more) show two edgels or more among its readings; the floor's edge spacing is then ..."""
+    bare_spacing_quantile: float = 0.75
+    """... this quantile of the gaps between successive edgels up its columns, as floor depth, m."""
+    bare_lines: float = 3.0
+    """A bare stretch spans at least this many of those spacings of floor depth ..."""
+    bare_rows: int = 4
+    """... where one spacing spans at least this many rows (the grout lines there are resolved) ..."""
+    bare_height_m: float = 1.0
+    """... and is this tall stood up at its foot (a wall's face to a sill or the ceiling, not a
+    patch of floor between converging lines), m ..."""
+    bare_free_share: float = 0.8
+    """... with at least this share of its pixels floor-like (colour alone would not stop the run)."""
+    bare_window_px: int = 21
+    """The foot is a line: each column's stop is raised to the highest within this many columns
+    where it lies more than 2 rows below it (the foot's edgel missed, the stretch started at the
+    grout line before it), px ..."""
+    bare_flat_share: float = 0.5
+    """... and a stretch of such columns keeps its stops when at least this share of them stand on
+    a horizontal edgel (a foot or a grout line, not a sliver between two converging lines)."""
 
 
 @dataclass(frozen=True)

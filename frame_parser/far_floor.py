@@ -39,6 +39,10 @@ where a wall stands on it. So:
    read: the runs ending there make no boundary points, but those on its line
    are tried for a doorway all the same (``far_opening_edge``).
 
+7. A pale wall over pale tiles looks like the floor in colour too; on a textured
+   floor, the run stops where an unread stretch lacks the floor's texture
+   (:mod:`frame_parser.floor_texture`): the wall's face, standing at its foot.
+
 The layout (Sec. II-F) then counts a far-floor pixel ``layout.far_floor_weight``
 against any wall that would stand in front of it, as it counts a reading
 seen through a wall; the far walls give the intervals their ends.
@@ -55,6 +59,7 @@ from frame_parser.config import FarFloorConfig
 from frame_parser.doorways import through_far_openings, through_openings
 from frame_parser.floor_colour import (colour_bins, depth_to_floor, floor_likeness, looks_like_near, pixel_rays_m,
                                        replace_runs, run_ends)
+from frame_parser.floor_texture import bare_faces
 from frame_parser.frame import CameraIntrinsics
 from frame_parser.manhattan import ManhattanFrame
 from frame_parser.planes import PlaneSet
@@ -116,7 +121,8 @@ class FarFloor:
 
 def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneSet,
                    frame: ManhattanFrame, walls: WallSet, config: FarFloorConfig, far_m: float,
-                   reliable_m: tuple[float, float] | None = None, grazing_deg: float = 90.0) -> FarFloor:
+                   reliable_m: tuple[float, float] | None = None, grazing_deg: float = 90.0,
+                   edges: np.ndarray | None = None) -> FarFloor:
     """The far floor, its boundary points and the far walls (see the module's text).
 
     ``far_m``: the farthest depth the sensor reads at all, m; a boundary point must lie beyond
@@ -125,6 +131,8 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     ``config.unread_walls``, the floor's readings ending within it on unread rows that do not
     look like floor mark an *unread wall* there (one the sensor missed: met at a grazing angle).
     ``grazing_deg``: the sensor reads no surface met at a larger incidence, degrees.
+    ``edges``: (H, W) bool Canny edgels; with ``config.bare_stop``, a run stops at the foot of a
+    floor-coloured stretch without the floor's texture (:mod:`frame_parser.floor_texture`).
     """
     h, w = depth_m.shape
     nothing = FarFloor(np.zeros((h, w), bool), np.zeros((h, w), bool), np.zeros((0, 2)), np.zeros((0, 2), np.int64),
@@ -154,6 +162,11 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
         floor_depth = np.where(rays_z < -1e-6, frame.camera_height_m / -rays_z, np.inf)
     on_floor = read & (np.abs(depth_m - floor_depth) < config.floor_band_rel * floor_depth)
     free = on_floor | (~read & looks_floor)
+    bare = None
+    if config.bare_stop and edges is not None:
+        bare = bare_faces(rgb, edges, read, floor, top, floor_depth, free, intrinsics.fy, config)
+        if bare is not None:
+            free &= ~bare
     columns, stop_rows, length, last_blocked = run_ends(free, read, top, config, config.unread_walls)
     openings = None
     if config.through_openings and reliable_m is not None:
@@ -162,7 +175,7 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
             config, rgb, (reliable_m[0], reliable_m[1], far_m), np.cos(np.radians(grazing_deg)))
     if config.local_floor_rows > 0 and reliable_m is not None:
         columns, stop_rows, length = _local_floor(columns, stop_rows, length, top, free, likeness, read, floor, depth_m,
-                                                  index, other, config, reliable_m[1])
+                                                  index, other, config, reliable_m[1], bare)
     if not len(columns):
         return nothing
     runs = (columns, stop_rows, length)
@@ -281,7 +294,7 @@ def _on_observed(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray,
 
 def _local_floor(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray, top: np.ndarray, free: np.ndarray,
                  likeness: np.ndarray, read: np.ndarray, floor: np.ndarray, depth_m: np.ndarray, index: np.ndarray,
-                 other: np.ndarray, config: FarFloorConfig, reliable_far_m: float
+                 other: np.ndarray, config: FarFloorConfig, reliable_far_m: float, bare: np.ndarray | None = None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where the floor is read to the range's end and its run stops there, it goes on in its own
     colour (ours).
@@ -297,7 +310,8 @@ def _local_floor(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray,
     ``other``, joins ``free`` (this floor's colour goes on mattering: the next room's floor
     past a strip of boards) for a new run -- unless those readings look like the floor to its
     own model (``likeness`` (H, W), above ``config.likeness`` on average): then what stopped
-    the run is no floor, and the local model would only take it for one. Returns ``columns, stop_rows, length`` with those
+    the run is no floor, and the local model would only take it for one. ``bare`` (H, W), optional:
+    rows no run crosses (:func:`frame_parser.floor_texture.bare_faces`). Returns ``columns, stop_rows, length`` with those
     runs replacing theirs (see :func:`frame_parser.floor_colour.run_ends`)."""
     h, w = read.shape
     short = columns[length < config.min_run_px]
@@ -315,7 +329,10 @@ def _local_floor(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray,
         looks = looks_like_near(index, band, other, piece, int(top[piece].max()), config)
         piece_top = np.full(w, -1)
         piece_top[piece] = top[piece]
-        cols, stops, _, _ = run_ends(free | (~read & looks), read, piece_top, config, True)
+        piece_free = free | (~read & looks)
+        if bare is not None:
+            piece_free &= ~bare
+        cols, stops, _, _ = run_ends(piece_free, read, piece_top, config, True)
         longer = top[cols] - stops - 1 >= config.min_run_px
         new_columns.append(cols[longer])
         new_stops.append(stops[longer])

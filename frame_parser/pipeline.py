@@ -114,7 +114,7 @@ def parse_frame(frame: RGBDFrame, config: ParserConfig | None = None, sensor: Se
         lap("walls")
         far = find_far_floor(frame.rgb, frame.depth_m, frame.intrinsics, planes, manhattan, walls, config.far_floor,
                              sensor.max_range_m, (sensor.min_range_m, sensor.max_range_m - sensor.dropout_ramp_m),
-                             sensor.grazing_angle_deg)
+                             sensor.grazing_angle_deg, seg.edges)
         walls = far.walls
         lap("far_floor")
         if walls.observed:

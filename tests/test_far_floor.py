@@ -402,3 +402,62 @@ def test_a_box_beyond_the_range_shows_the_wall_over_it_and_gets_no_face():
     faced = parse_frame(frame, no_colour, SensorConfig()).far_floor.face_point
     assert faced is not None and np.isin(faced, np.flatnonzero(box_points)).any()
 
+
+
+def _tiled_corridor(wall_rgb=(198, 198, 194), tile_m=0.4, grout_m=0.03, seed=3):
+    """:func:`_corridor` with a floor of pale tiles (grey grout lines every ``tile_m``) and an end
+    wall of ``wall_rgb`` -- as pale as the tiles, so the far floor's colour model takes it for
+    floor -- under faint noise."""
+    frame, depth, truth = _corridor(seed=seed)
+    _, rays_m = _rays()
+    with np.errstate(invalid="ignore"):
+        points_m = depth[..., None] * rays_m
+    floor = truth == 1
+    grout = floor & ((np.mod(points_m[..., 0], tile_m) < grout_m) | (np.mod(points_m[..., 1], tile_m) < grout_m))
+    rgb = np.empty(truth.shape + (3,))
+    rgb[:] = (110, 125, 150)
+    rgb[floor] = (205, 205, 200)
+    rgb[grout] = (120, 120, 120)
+    rgb[truth == 12] = wall_rgb
+    rgb *= (0.98 + 0.02 * np.random.default_rng(seed).random(truth.shape))[..., None]
+    return dataclasses.replace(frame, rgb=np.clip(rgb, 0, 255).astype(np.uint8)), depth, truth
+
+
+def test_a_pale_wall_over_pale_tiles_stops_the_far_floor_at_its_foot():
+    """The end wall looks like the tiles in colour; it lacks their grout lines (floor_texture)."""
+    frame, depth, truth = _tiled_corridor()
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    far = [w for w in parse.walls.walls if w.far and w.axis == 1]
+    assert far and min(abs(abs(w.position_m) - END_WALL_M) for w in far) < 0.04 * END_WALL_M
+    end = truth == 12
+    wall = min(far, key=lambda w: abs(abs(w.position_m) - END_WALL_M))
+    assert np.mean(parse.layout_labels[end] == 10 + wall.wall_id) > 0.8
+    # The far floor stays off the wall's face.
+    assert np.mean(truth[parse.far_floor.mask] == 1) > 0.95
+
+    # Colour alone (bare_stop off): the run went on up the wall's face, and no far wall stands there.
+    off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, bare_stop=False))
+    before = parse_frame(frame, off, SensorConfig())
+    assert not any(w.far and w.axis == 1 and abs(abs(w.position_m) - END_WALL_M) < 0.04 * END_WALL_M
+                   for w in before.walls.walls)
+
+
+def test_a_plain_floor_has_no_texture_to_lack():
+    """Without edgels among the floor's readings there is no spacing, and no bare stretch."""
+    from frame_parser.floor_texture import bare_faces
+    h, w = 120, 200
+    read = np.zeros((h, w), bool)
+    read[80:] = True
+    floor = read.copy()
+    top = np.full(w, 80)
+    depth_m = np.broadcast_to(((1.4 * 525.0) / (np.arange(h) - 20.0 + 1e-9))[:, None], (h, w)).copy()
+    depth_m[:21] = np.inf
+    free = np.ones((h, w), bool)
+    rgb = np.full((h, w, 3), 200, np.uint8)
+    edges = np.zeros((h, w), bool)
+    assert bare_faces(rgb, edges, read, floor, top, depth_m, free, 525.0, ParserConfig().far_floor) is None
+    # Grout lines every 6 rows among the readings only: textured, and the bare rows above are found.
+    edges[80::6] = True
+    stops = bare_faces(rgb, edges, read, floor, top, depth_m, free, 525.0, ParserConfig().far_floor)
+    assert stops is not None and stops[79].all()

@@ -192,6 +192,10 @@ class WallsConfig:
     counts tall cabinets and partitions as walls; 1 disables)."""
     free_top_margin_m: float = 0.15
     """How far behind the plane a pixel above it must lie to count as seen over it, m."""
+    over_clutter_share: float = 0.5
+    """A plane from the image's top down to furniture in front of it -- the band under its lowest
+    pixel read nearer in at least this share of its columns -- need not show ``min_height_m``:
+    a wall seen over what hides its lower part (ours; 0 = off)."""
     free_top_of_read: bool = True
     """A column is seen over when most of the band's readings above the plane lie behind it (a
     quarter of the band read at least), not most of its pixels: a wall behind, in the sensor's

@@ -215,6 +215,11 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             z1, spans = max(z1, config.min_top_m), spans or bool(mask[-3:].any())
         # The image's bottom cutting it, its height goes on below the view (a wall beside the camera; ours).
         cut_below = config.bottom_cut_height and bool(mask[-3:].any())
+        if (z1 >= config.min_top_m and z1 - z0 < config.min_height_m and not spans and not cut_below
+                and config.over_clutter_share > 0 and mask[:3].any()
+                and _front_below(mask, depth_m, points_at, rotation, axis, position, config)
+                >= config.over_clutter_share):
+            spans = True  # seen from the image's top down to what stands before it (ours)
         if z1 < config.min_top_m or (z1 - z0 < config.min_height_m and not spans and not cut_below):
             continue
         band = _over_top(mask, depth_m, points_at, rotation, axis, position, config)  # seen over / under a lintel
@@ -779,6 +784,29 @@ def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_at: Callable
     """
     return _free_share(_over_top(mask, depth_m, points_at, camera_from_manhattan, axis, position, config, band_px),
                        config)
+
+
+def _front_below(mask, depth_m, points_at, camera_from_manhattan, axis, position, config, band_px=(3, 10)) -> float:
+    """Share of a plane's columns whose band under its lowest pixel is read in front of it (most of
+    the band's rows): a wall seen over furniture that hides its lower part (ours)."""
+    h, w = mask.shape
+    columns = np.flatnonzero(mask.any(axis=0))
+    if len(columns) == 0:
+        return 0.0
+    bottom = h - 1 - np.argmax(mask[::-1, columns], axis=0)
+    near, far = band_px
+    examined = bottom + far < h
+    if not examined.any():
+        return 0.0
+    cols = columns[examined]
+    rows = bottom[examined][None, :] + np.arange(near, far + 1)[:, None]
+    depth = depth_m[rows, cols[None, :]]
+    points_m = points_at(rows * w + cols[None, :]) @ camera_from_manhattan
+    along = points_m[..., axis] / np.where(depth > 0, depth, 1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        plane_depth = position / along
+    front = (depth > 0) & (depth < plane_depth - config.free_top_margin_m) & (plane_depth > 0)
+    return float((front.mean(axis=0) > 0.5).sum() / len(columns))
 
 
 def _free_share(band, config: WallsConfig) -> float:

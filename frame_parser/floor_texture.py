@@ -197,9 +197,8 @@ def bare_faces(rgb: np.ndarray, edges: np.ndarray, read: np.ndarray, floor: np.n
     columns = np.flatnonzero(stops >= 0)
     if not len(columns):
         return None
-    h = bare.shape[0]
     rows = stops[columns][None, :] - np.arange(STOP_ROWS)[:, None]
     keep = rows >= 0
     out = np.zeros_like(bare)
     out[rows[keep], np.broadcast_to(columns, rows.shape)[keep]] = True
-    return out if h else None
+    return out

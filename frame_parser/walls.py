@@ -215,12 +215,12 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             z1, spans = max(z1, config.min_top_m), spans or bool(mask[-3:].any())
         # The image's bottom cutting it, its height goes on below the view (a wall beside the camera; ours).
         cut_below = config.bottom_cut_height and bool(mask[-3:].any())
-        if (z1 >= config.min_top_m and z1 - z0 < config.min_height_m and not spans and not cut_below
-                and config.over_clutter_share > 0 and mask[:3].any()
+        short = z1 - z0 < config.min_height_m and not spans and not cut_below
+        if (short and z1 >= config.min_top_m and config.over_clutter_share > 0 and mask[:3].any()
                 and _front_below(mask, depth_m, points_at, rotation, axis, position, config)
                 >= config.over_clutter_share):
-            spans = True  # seen from the image's top down to what stands before it (ours)
-        if z1 < config.min_top_m or (z1 - z0 < config.min_height_m and not spans and not cut_below):
+            short = False  # seen from the image's top down to what stands before it (ours)
+        if z1 < config.min_top_m or short:
             continue
         band = _over_top(mask, depth_m, points_at, rotation, axis, position, config)  # seen over / under a lintel
         if _free_share(band, config) > config.max_free_top_fraction:
@@ -789,7 +789,7 @@ def free_top_fraction(mask: np.ndarray, depth_m: np.ndarray, points_at: Callable
 def _front_below(mask, depth_m, points_at, camera_from_manhattan, axis, position, config, band_px=(3, 10)) -> float:
     """Share of a plane's columns whose band under its lowest pixel is read in front of it (most of
     the band's rows): a wall seen over furniture that hides its lower part (ours)."""
-    h, w = mask.shape
+    h = mask.shape[0]
     columns = np.flatnonzero(mask.any(axis=0))
     if len(columns) == 0:
         return 0.0
@@ -800,11 +800,7 @@ def _front_below(mask, depth_m, points_at, camera_from_manhattan, axis, position
         return 0.0
     cols = columns[examined]
     rows = bottom[examined][None, :] + np.arange(near, far + 1)[:, None]
-    depth = depth_m[rows, cols[None, :]]
-    points_m = points_at(rows * w + cols[None, :]) @ camera_from_manhattan
-    along = points_m[..., axis] / np.where(depth > 0, depth, 1.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        plane_depth = position / along
+    depth, plane_depth, _ = _band_depths(depth_m, points_at, camera_from_manhattan, axis, position, rows, cols)
     front = (depth > 0) & (depth < plane_depth - config.free_top_margin_m) & (plane_depth > 0)
     return float((front.mean(axis=0) > 0.5).sum() / len(columns))
 
@@ -852,11 +848,22 @@ def _lintel_share(band, config: WallsConfig, ceiling_z_m: float | None) -> float
     return float(covered.sum() / n_columns)
 
 
+def _band_depths(depth_m, points_at, camera_from_manhattan, axis, position, rows, cols):
+    """A band of pixels (``rows`` (band, C), ``cols`` (C,)) beside a plane's edge: their readings,
+    the plane's own depth along their rays, and their points (band, C, 3), Manhattan frame, m."""
+    w = depth_m.shape[1]
+    depth = depth_m[rows, cols[None, :]]
+    points_m = points_at(rows * w + cols[None, :]) @ camera_from_manhattan  # (band, C, 3)
+    along = points_m[..., axis] / np.where(depth > 0, depth, 1.0)  # ray component per unit depth
+    with np.errstate(divide="ignore", invalid="ignore"):
+        plane_depth = position / along
+    return depth, plane_depth, points_m
+
+
 def _over_top(mask, depth_m, points_at, camera_from_manhattan, axis, position, config, band_px=(3, 10)):
     """The band over a plane's top edge (:func:`free_top_fraction`): per examined column, which of its
     pixels lie behind the plane and which are read, (band, C) bool each, the plane's column count,
     and the pixels' heights above the camera, (band, C) m; None when no column is examined."""
-    h, w = mask.shape
     columns = np.flatnonzero(mask.any(axis=0))
     if len(columns) == 0:
         return None
@@ -871,13 +878,7 @@ def _over_top(mask, depth_m, points_at, camera_from_manhattan, axis, position, c
         return None
     cols = columns[examined]
     rows = top[examined][None, :] - np.arange(near, far + 1)[:, None]  # (band, C)
-    depth = depth_m[rows, cols[None, :]]
-    # Depth of the plane itself along those rays: (distance to the plane) scaled per ray.
-    points_m = points_at(rows * w + cols[None, :]) @ camera_from_manhattan  # (band, C, 3)
-    along_c = points_m[..., axis]
-    along = along_c / np.where(depth > 0, depth, 1.0)  # ray component per unit depth
-    with np.errstate(divide="ignore", invalid="ignore"):
-        plane_depth = position / along
+    depth, plane_depth, points_m = _band_depths(depth_m, points_at, camera_from_manhattan, axis, position, rows, cols)
     read = depth > 0
     behind = read & (depth > plane_depth + config.free_top_margin_m) & (plane_depth > 0)
     return behind, read, len(columns), points_m[..., 2]

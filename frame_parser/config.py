@@ -357,6 +357,10 @@ class FarFloorConfig:
     """A far wall's points split into segments at gaps wider than this fraction of its distance."""
     observed_rel: float = 0.06
     """A far wall this close to an observed or backdrop wall (fraction of its distance) is dropped."""
+    seen_through_share: float = 1.0
+    """A far wall whose extent shows, among its own points, at least this many (times its own
+    count) points of a farther parallel wall -- the floor seen on behind it in the same columns --
+    is runs stopped short of that wall, not a wall: its points lie on none (ours; 0 = off)."""
     local_floor_rows: int = 8
     """Where the floor is read to the range's end and its run stops there, it goes on in its own
     colour: a model from this many rows of floor readings from its topmost one down, per stretch
@@ -431,6 +435,9 @@ class FarFloorConfig:
     far_opening_depth_m: tuple[float, float] = (1.0, 6.0)
     """The run through must end this far behind the wall, m (at least: not up a skirting board; at
     most: not up a wall's face to a window's sill)."""
+    far_opening_lintel_either: bool = True
+    """Under a lintel found, a far doorway's low band may match a flank's where its high band
+    does not (the next room's pale floor beside a pale wall; ours)."""
     far_opening_edge: bool = True
     """... also in an observed wall whose foot lies past the reliable range but short of a boundary
     point's (``beyond_rel``): its upper part read, its foot and doorway not (ours)."""

@@ -471,13 +471,16 @@ def _is_doorway(piece: np.ndarray, flanks: list[np.ndarray], alone: bool, column
     It needs ``min_columns`` columns and a doorway's width along the wall
     (``far_opening_width_m``). With flanks, its low band must differ from each flank's by more
     than ``far_opening_colour``, and its high band too unless a lintel is found over it (a
-    chair before the wall differs low, not high). A wall seen as this one piece only (``alone``;
+    chair before the wall differs low, not high); under a lintel, with
+    ``far_opening_lintel_either``, a flank its low band matches will do where its high band
+    differs. A wall seen as this one piece only (``alone``;
     ``far_opening_alone``: in a nearer doorway) needs a lintel and its low band unlike its high one.
     """
     if len(piece) < config.min_columns:
         return None
     mean = colour[piece].mean(axis=0)
-    if flanks and min(np.linalg.norm(mean - colour[f].mean(axis=0)) for f in flanks) <= config.far_opening_colour:
+    low_apart = [bool(np.linalg.norm(mean - colour[f].mean(axis=0)) > config.far_opening_colour) for f in flanks]
+    if flanks and not all(low_apart) and not config.far_opening_lintel_either:
         return None
     if not flanks and not (alone and config.far_opening_alone):
         return None
@@ -487,6 +490,13 @@ def _is_doorway(piece: np.ndarray, flanks: list[np.ndarray], alone: bool, column
     if not config.far_opening_width_m[0] <= abs(along[1] - along[0]) <= config.far_opening_width_m[1]:
         return None
     lintel_m = _lintel_height(columns[piece], depth_m[piece], lab, intrinsics, frame, config)
+    if flanks and not all(low_apart):
+        # A pale floor through the doorway may be as pale as the wall beside it: under a lintel,
+        # the next room's wall higher up unlike this one's will do there instead (ours).
+        if not (np.isfinite(lintel_m) and all(low or _apart(high(piece), high(f), config.far_opening_colour)
+                                              for f, low in zip(flanks, low_apart))):
+            return None
+        return lintel_m
     if not flanks:  # the next room's floor low and its wall higher up, under a lintel
         if not np.isfinite(lintel_m) or not _apart(colour[piece], high(piece), config.far_opening_colour):
             return None

@@ -473,4 +473,47 @@ def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig
         assigned[inliers] = len(observed)
         out.append((axis, position, segments))
         observed.append(Wall(-1, axis, position, segments, True, (), (0.0, 0.0), 0))
+    if config.seen_through_share > 0 and out:
+        out, assigned = _drop_seen_through(points_m, assigned, out, observed, len(walls.walls),
+                                           config.seen_through_share)
     return out, assigned
+
+
+def _drop_seen_through(points_m: np.ndarray, assigned: np.ndarray,
+                       out: list[tuple[int, float, tuple[tuple[float, float], ...]]], lines: list[Wall],
+                       n_walls: int, share: float
+                       ) -> tuple[list[tuple[int, float, tuple[tuple[float, float], ...]]], np.ndarray]:
+    """Far walls the floor is seen on behind, in the columns of their own points, dropped.
+
+    Runs up a floor whose colour shades into the wall's stop short of its foot at random, by
+    rows that are tenths of a metre there: the nearer of their points can make a line of their
+    own, interleaved with the points on the wall. The points of a farther parallel line
+    (``lines``: the observed walls then the far ones) whose rays cross a far wall within one of
+    its segments show the floor going on behind it; where they number ``share`` times its own
+    points or more, it is no wall, and its points go to the farther line that holds most of them.
+    """
+    assigned = assigned.copy()
+    keep = np.ones(len(out), bool)
+    for k, (axis, position, segments) in enumerate(out):
+        own = assigned == n_walls + k
+        values = points_m[:, axis]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            crossing = points_m[:, 1 - axis] * position / values  # where each point's ray meets the line
+        within = np.zeros(len(points_m), bool)
+        for a, b in segments:
+            within |= (crossing >= a) & (crossing <= b)
+        farther = [j for j, line in enumerate(lines) if j != n_walls + k and line.axis == axis
+                   and np.sign(line.position_m) == np.sign(position) and abs(line.position_m) > abs(position)
+                   and (j < n_walls or keep[j - n_walls])]
+        behind = np.isin(assigned, farther) & within & (np.sign(values) == np.sign(position))
+        if own.sum() and behind.sum() >= share * own.sum():
+            keep[k] = False
+            assigned[own] = -1
+    if keep.all():
+        return out, assigned
+    # Renumber the far walls that stay.
+    index = np.full(len(out), -1, np.int64)
+    index[keep] = n_walls + np.arange(keep.sum())
+    far = assigned >= n_walls
+    assigned[far] = index[assigned[far] - n_walls]
+    return [line for line, kept in zip(out, keep) if kept], assigned

@@ -15,14 +15,16 @@ COLOURS = {"floor": (150, 95, 50), "floor_b": (90, 95, 110), "floor_c": (70, 120
            "underside": (115, 100, 85)}
 
 
-def _through(far_door=True, panel=False, next_rgb=COLOURS["next"], seed=0, far_m=FAR_M, next_floor_rgb=None):
+def _through(far_door=True, panel=False, next_rgb=COLOURS["next"], seed=0, far_m=FAR_M, next_floor_rgb=None,
+             jambs_rgb=None):
     """Two doorways in a row: the camera of :func:`tests.test_far_floor._rays` faces a wall y =
     2.5 m (read) with a doorway 1.6 m wide; through it, a room's floor up to its back wall y = 5 m,
     beyond the 4.5 m the sensor reads. With ``far_door`` that wall has a doorway (x -0.5 to 0.5 m,
     2 m high, its lintel 0.1 m deep) onto a third room: another floor, its back wall y = 7.5 m in
     ``next_rgb``. ``panel``: no doorway, a dark panel 1 m wide and 0.7 m high on the wall there
     instead (a low cabinet's front). ``far_m``, ``next_floor_rgb``: that wall's y instead, the
-    third room's floor's colour instead. Returns the frame and the true label per pixel (1 floor, 10
+    third room's floor's colour instead. ``jambs_rgb``: the far doorway framed, 6 cm each side, in
+    this colour. Returns the frame and the true label per pixel (1 floor, 10
     the near wall, 11 the wall beyond the range, 12 the next room's back wall, 13 side walls, 2
     the far doorway's lintel seen from below)."""
     k, rays_m = _rays()
@@ -64,6 +66,8 @@ def _through(far_door=True, panel=False, next_rgb=COLOURS["next"], seed=0, far_m
         if code == 11 and far_door:  # the lintel's underside, 0.1 m deep, in shade (not scored)
             back_t = plane_y(y1 + 0.1)
             put(in_room & opening(wall_t) & (back_t * rz + HEIGHT_M > 2.0), wall_t, 2, COLOURS["underside"])
+        if code == 11 and far_door and jambs_rgb is not None:
+            put(in_room & (door(wall_t, -0.56, -0.5, 2.0) | door(wall_t, 0.5, 0.56, 2.0)), wall_t, 11, jambs_rgb)
         put(in_room & ~opening(wall_t), wall_t, code, next_rgb if code == 12 else COLOURS[wall])
     rng = np.random.default_rng(seed)
     rgb = colour * (0.85 + 0.15 * rng.random(label.shape))[..., None]
@@ -159,3 +163,16 @@ def test_a_doorway_is_found_in_a_wall_whose_foot_the_sensor_does_not_reach():
     assert found and share > 0.8
     no_edge = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, far_opening_edge=False))
     assert not _share(parse_frame(frame, no_edge, SensorConfig()), truth == 12, NEXT_M)[1]
+
+
+def test_the_next_rooms_floor_as_pale_as_the_wall_is_seen_under_the_lintel():
+    # The third room's floor a shade off the wall with the doorway: low down the doorway looks
+    # like the wall beside it, higher up the next room's wall does not, under the lintel.
+    frame, truth = _through(next_floor_rgb=(170, 152, 128), jambs_rgb=(90, 60, 40))
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    share, found = _share(parse, truth == 12, NEXT_M)
+    assert found and share > 0.8
+    low_only = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor,
+                                                                         far_opening_lintel_either=False))
+    assert not _share(parse_frame(frame, low_only, SensorConfig()), truth == 12, NEXT_M)[1]

@@ -493,3 +493,34 @@ def test_a_wall_seen_only_over_a_tall_cabinet_is_a_wall():
     assert len(back_walls(config)) == 1
     off = dataclasses.replace(config, walls=dataclasses.replace(config.walls, over_clutter_share=0.0))
     assert back_walls(off) == []
+
+
+def _points_on(y_m, x_m):
+    """(N, 2) floor points (Manhattan x, y) on the line y = ``y_m`` at ``x_m``."""
+    return np.stack([np.asarray(x_m, float), np.full(len(x_m), y_m)], axis=1)
+
+
+def test_runs_stopped_short_of_a_far_wall_make_no_wall_of_their_own():
+    from frame_parser.config import FarFloorConfig
+    from frame_parser.far_floor import far_walls
+    from frame_parser.walls import WallSet
+
+    # A wall at y = 5 m, its points every 4 cm; among them, in the same columns, 20 runs that
+    # stopped 0.4 m short (a floor shading into the wall's colour): the floor goes on behind them.
+    rng = np.random.default_rng(0)
+    wall = _points_on(5.0, np.linspace(-1.5, 1.5, 75))
+    short = _points_on(4.6, rng.uniform(-1.2, 1.2, 20))
+    points_m = np.concatenate([wall, short])
+    nothing = WallSet((), np.zeros((1, 1), np.int32))
+    out, assigned = far_walls(points_m, nothing, FarFloorConfig())
+    assert [(axis, round(position, 1)) for axis, position, _ in out] == [(1, 5.0)]
+    assert (assigned[:75] == 0).all() and (assigned[75:] == -1).all()
+    out, _ = far_walls(points_m, nothing, FarFloorConfig(seen_through_share=0.0))  # the switch off: two walls
+    assert sorted(round(position, 1) for _, position, _ in out) == [4.6, 5.0]
+
+    # A wall at 4 m with a doorway 1 m wide, the next room's wall at 7 m seen through it: the
+    # doorway is a gap between the wall's segments, and the points beyond it leave the wall be.
+    wall = _points_on(4.0, np.concatenate([np.linspace(-2.0, -0.5, 40), np.linspace(0.5, 2.0, 40)]))
+    beyond = _points_on(7.0, np.linspace(-0.45, 0.45, 30) * 7.0 / 4.0)
+    out, _ = far_walls(np.concatenate([wall, beyond]), nothing, FarFloorConfig())
+    assert sorted(round(position, 1) for _, position, _ in out) == [4.0, 7.0]

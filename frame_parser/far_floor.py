@@ -490,7 +490,8 @@ def _drop_seen_through(points_m: np.ndarray, assigned: np.ndarray,
     own, interleaved with the points on the wall. The points of a farther parallel line
     (``lines``: the observed walls then the far ones) whose rays cross a far wall within one of
     its segments show the floor going on behind it; where they number ``share`` times its own
-    points or more, it is no wall, and its points go to the farther line that holds most of them.
+    points or more, it is no wall, and its points lie on none (given to the farther line, they
+    would fail its face test: :func:`_faces`, ``face_keep_share``).
     """
     assigned = assigned.copy()
     keep = np.ones(len(out), bool)

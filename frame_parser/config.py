@@ -361,6 +361,13 @@ class FarFloorConfig:
     """A far wall whose extent shows, among its own points, at least this many (times its own
     count) points of a farther parallel wall -- the floor seen on behind it in the same columns --
     is runs stopped short of that wall, not a wall: its points lie on none (ours; 0 = off)."""
+    corner_monotone: float = 0.95
+    """A line of too few boundary points of its own may take the points at the end of a
+    perpendicular far wall that lie nearer to it than to that wall -- a side wall seen
+    obliquely past a far corner, whose first stretch lies within the far wall's tolerance --
+    where, in the order of their rays, its points' coordinate along it changes this steadily
+    (the correlation's magnitude; the ray sweeps along a real side wall, over the runs of one
+    wall it wanders at random) (ours; 0 = off)."""
     local_floor_rows: int = 8
     """Where the floor is read to the range's end and its run stops there, it goes on in its own
     colour: a model from this many rows of floor readings from its topmost one down, per stretch

@@ -463,20 +463,124 @@ def far_walls(points_m: np.ndarray, walls: WallSet, config: FarFloorConfig
         if same:  # the points lie on that wall (the nearest such)
             assigned[inliers] = min(same, key=lambda j: abs(observed[j].position_m - position))
             continue
-        along = np.sort(points_m[inliers, 1 - axis])
-        gap = config.max_gap_rel * np.hypot(position, along[:-1])  # of each point's distance
-        breaks = np.flatnonzero(np.diff(along) > gap)
-        pieces = np.split(along, breaks + 1)
-        segments = tuple((float(p[0]), float(p[-1])) for p in pieces if len(p) >= config.min_columns // 2)
+        segments = _segments(points_m[inliers, 1 - axis], position, config)
         if not segments:
             continue
         assigned[inliers] = len(observed)
         out.append((axis, position, segments))
         observed.append(Wall(-1, axis, position, segments, True, (), (0.0, 0.0), 0))
+    if config.corner_monotone > 0 and out:
+        out, assigned = _corner_lines(points_m, assigned, out, observed, len(walls.walls), tolerances, config)
     if config.seen_through_share > 0 and out:
         out, assigned = _drop_seen_through(points_m, assigned, out, observed, len(walls.walls),
                                            config.seen_through_share)
     return out, assigned
+
+
+def _segments(along: np.ndarray, position: float, config: FarFloorConfig) -> tuple[tuple[float, float], ...]:
+    """A far line's segments: its points' coordinates ``along`` it (N,), split at gaps wider
+    than ``max_gap_rel`` of their distance; pieces of fewer than half ``min_columns`` dropped."""
+    along = np.sort(along)
+    if len(along) == 0:
+        return ()
+    gap = config.max_gap_rel * np.hypot(position, along[:-1])  # of each point's distance
+    pieces = np.split(along, np.flatnonzero(np.diff(along) > gap) + 1)
+    return tuple((float(p[0]), float(p[-1])) for p in pieces if len(p) >= config.min_columns // 2)
+
+
+def _corner_lines(points_m: np.ndarray, assigned: np.ndarray,
+                  out: list[tuple[int, float, tuple[tuple[float, float], ...]]], lines: list[Wall],
+                  n_walls: int, tolerances: np.ndarray, config: FarFloorConfig
+                  ) -> tuple[list[tuple[int, float, tuple[tuple[float, float], ...]]], np.ndarray]:
+    """Side walls past a far corner, from points the greedy search gave the far wall (ours).
+
+    Seen obliquely, a side wall's points sweep along it a few centimetres per column, and
+    its first stretch past the corner lies within the far wall's tolerance (a few per cent of
+    its distance, along the rays): the far wall takes them and what remains is too few for a
+    line. A line (proposed by a point unassigned or on a perpendicular far wall) takes the
+    points within its tolerance that are unassigned or nearer to it than to their perpendicular
+    far wall (in tolerances), where they number ``min_columns``, in the order of their rays
+    their coordinate along it changes steadily (``corner_monotone``), and the far walls they
+    leave keep no point beyond it (seen from the camera: a corner, not a stub); those keep
+    the segments of the points they still have (none: dropped, with their points on none).
+    ``lines`` (the observed walls then the far ones) is kept in step, in place.
+    """
+    assigned = assigned.copy()
+    axes = np.array([line.axis for line in lines])
+    positions = np.array([line.position_m for line in lines])
+    direction = points_m.mean(axis=0)
+    direction /= max(float(np.linalg.norm(direction)), 1e-9)
+    angle = np.arctan2(direction[0] * points_m[:, 1] - direction[1] * points_m[:, 0], points_m @ direction)
+    far = assigned >= n_walls
+    for _ in range(len(points_m)):
+        own_axis = np.where(far, axes[np.maximum(assigned, 0)], -1)
+        # Each point's distance from its own line, in its tolerances (inf where it has none).
+        own_residual = np.full(len(points_m), np.inf)
+        idx = np.flatnonzero(far)
+        own_residual[idx] = (np.abs(points_m[idx, own_axis[idx]] - positions[assigned[idx]])
+                             / tolerances[idx, own_axis[idx]])
+        best = None
+        for axis in (0, 1):
+            free = (assigned == -1) | (far & (own_axis == 1 - axis))
+            values, tolerance = points_m[:, axis], tolerances[:, axis]
+            offset = np.abs(values[:, None] - values[None, :])  # [i, k]: point i from k's line
+            takes = (offset <= tolerance[None, :]) & free[:, None] & free[None, :]
+            takes &= (offset / tolerance[:, None] < own_residual[:, None]) | (assigned == -1)[:, None]
+            support = takes.sum(axis=0)
+            for k in np.argsort(-support):
+                if support[k] < config.min_columns or (best is not None and support[k] <= best[0]):
+                    break
+                members = np.flatnonzero(takes[:, k])
+                if not np.any(assigned[members] >= 0):
+                    continue  # the greedy search had these: too few
+                order = members[np.argsort(angle[members])]
+                along = points_m[order, 1 - axis]
+                if np.ptp(along) <= 0 or np.ptp(angle[order]) <= 0:
+                    continue
+                steady = abs(float(np.corrcoef(angle[order], along)[0, 1]))
+                if steady < config.corner_monotone:
+                    continue
+                position = float(np.median(values[members]))
+                # A corner: what the walls it takes from keep lies on the camera's side of it.
+                left = np.isin(assigned, np.unique(assigned[members][assigned[members] >= n_walls]))
+                left[members] = False
+                if np.any(np.sign(position) * values[left] > abs(position) + tolerance[left]):
+                    continue
+                best = (int(support[k]), axis, members, position)
+                break
+        if best is None:
+            break
+        _, axis, members, position = best
+        if coincides_with_observed(axis, position, lines, config.observed_rel):
+            break
+        segments = _segments(points_m[members, 1 - axis], position, config)
+        if not segments:
+            break
+        assigned[members] = len(lines)
+        far[members] = True
+        out.append((axis, position, segments))
+        lines.append(Wall(-1, axis, position, segments, True, (), (0.0, 0.0), 0))
+        axes = np.append(axes, axis)
+        positions = np.append(positions, position)
+    # The far walls that gave points keep the segments of those they still have.
+    keep = np.ones(len(out), bool)
+    for k, (axis, position, segments) in enumerate(out):
+        own = assigned == n_walls + k
+        new = _segments(points_m[own, 1 - axis], position, config)
+        if new != segments:
+            if new:
+                out[k] = (axis, position, new)
+            else:
+                keep[k] = False
+                assigned[own] = -1
+    if keep.all():
+        return out, assigned
+    index = np.full(len(out), -1, np.int64)
+    index[keep] = n_walls + np.arange(keep.sum())
+    moved = assigned >= n_walls
+    assigned[moved] = index[assigned[moved] - n_walls]
+    lines[n_walls:] = [line for line, kept in zip(lines[n_walls:], keep) if kept]
+    return [line for line, kept in zip(out, keep) if kept], assigned
 
 
 def _drop_seen_through(points_m: np.ndarray, assigned: np.ndarray,

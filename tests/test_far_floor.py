@@ -468,6 +468,45 @@ def _points_on(y_m, x_m):
     return np.stack([np.asarray(x_m, float), np.full(len(x_m), y_m)], axis=1)
 
 
+def _rays_to(angles_rad, wall):
+    """(N, 2) where rays from the camera at the origin at ``angles_rad`` (from +y, toward +x)
+    meet ``wall`` ("x" or "y", position m), Manhattan x, y."""
+    axis, position = wall
+    direction = np.stack([np.sin(angles_rad), np.cos(angles_rad)], axis=1)
+    return direction * (position / direction[:, 0 if axis == "x" else 1])[:, None]
+
+
+def test_a_side_wall_past_a_far_corner_keeps_its_first_stretch():
+    from frame_parser.config import FarFloorConfig
+    from frame_parser.far_floor import far_walls
+    from frame_parser.walls import WallSet
+
+    # Through a doorway, the next room's end wall y = 6 m and, past its corner at x = 1.8 m, its
+    # side wall x = 1.8 m seen obliquely for 0.45 m, one point per column (0.08 deg): the first
+    # half lies within the end wall's tolerance (4 % of 6 m along y), too few points remain.
+    corner = np.arctan2(1.8, 6.0)
+    end = _rays_to(np.linspace(-0.05, corner, 150), ("y", 6.0))
+    side = _rays_to(np.linspace(corner + 0.0014, corner + 0.024, 18), ("x", 1.8))
+    nothing = WallSet((), np.zeros((1, 1), np.int32))
+    out, assigned = far_walls(np.concatenate([end, side]), nothing, FarFloorConfig())
+    walls = sorted((axis, round(position, 1)) for axis, position, _ in out)
+    assert walls == [(0, 1.8), (1, 6.0)]
+    side_wall = [k for k, (axis, _, _) in enumerate(out) if axis == 0][0]
+    assert (assigned[150:] == side_wall).mean() > 0.9  # the stretch the end wall took, given back
+    (a, b), = [segments for axis, _, segments in out if axis == 0][0]
+    assert a < 5.6 and b > 5.9  # it reaches the corner
+    out, _ = far_walls(np.concatenate([end, side]), nothing, FarFloorConfig(corner_monotone=0.0))
+    assert [(axis, round(position, 1)) for axis, position, _ in out] == [(1, 6.0)]  # the switch off
+
+    # A stub in the middle of the end wall (the end wall's points on both sides of it) is no corner.
+    # (x = 0.5 m from y = 6 m to 5 m, its face toward the camera's side, the end wall seen beyond it.)
+    left = _rays_to(np.linspace(-0.3, 0.083, 120), ("y", 6.0))
+    stub = _rays_to(np.linspace(0.0835, 0.0995, 14), ("x", 0.5))
+    right = _rays_to(np.linspace(0.1, 0.3, 60), ("y", 6.0))
+    out, _ = far_walls(np.concatenate([left, stub, right]), nothing, FarFloorConfig())
+    assert [(axis, round(position, 1)) for axis, position, _ in out] == [(1, 6.0)]
+
+
 def test_runs_stopped_short_of_a_far_wall_make_no_wall_of_their_own():
     from frame_parser.config import FarFloorConfig
     from frame_parser.far_floor import far_walls

@@ -361,7 +361,7 @@ class FarFloorConfig:
     """A far wall whose extent shows, among its own points, at least this many (times its own
     count) points of a farther parallel wall -- the floor seen on behind it in the same columns --
     is runs stopped short of that wall, not a wall: its points lie on none (ours; 0 = off)."""
-    corner_monotone: float = 0.95
+    corner_monotone: float = 0.98
     """A line of too few boundary points of its own may take the points at the end of a
     perpendicular far wall that lie nearer to it than to that wall -- a side wall seen
     obliquely past a far corner, whose first stretch lies within the far wall's tolerance --

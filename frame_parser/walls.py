@@ -265,7 +265,7 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             colours = dict(enumerate(sums / count[:, None]))
         under_lintel = {k for k, share in lintel.items() if share >= config.protrusion_lintel_share}
         furniture = protrusions(walls, config, frame.ceiling_height_m, at_border, at_bottom, point_ends, colours,
-                                under_lintel)
+                                under_lintel, origin)
         if furniture:
             walls, labels = _without(walls, labels, furniture)
             kept = [k for k in kept if k not in furniture]
@@ -469,7 +469,8 @@ def ends_at_image_border(mask: np.ndarray, segments: tuple[tuple[float, float], 
 def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float | None = None,
                 at_border: dict[int, tuple[bool, bool]] | None = None, at_bottom: set[int] = frozenset(),
                 point_ends: dict[int, tuple[float, float]] | None = None,
-                colours: dict[int, np.ndarray] | None = None, under_lintel: set[int] = frozenset()) -> set[int]:
+                colours: dict[int, np.ndarray] | None = None, under_lintel: set[int] = frozenset(),
+                origin: list[int] | None = None) -> set[int]:
     """Walls that are furniture standing in front of a wall seen on both sides of it (ours).
 
     A narrow plane (its observed extent within ``protrusion_width_m``)
@@ -492,7 +493,9 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
     reaches the seen ceiling is kept (a chimney breast, a column). Paper
     Sec. II-D counts tall cabinets and partitions as walls; the ground truth
     of a floor plan does not. Nor is one under a lintel (``under_lintel``, wall indices:
-    :func:`lintel_fraction`): a doorway's side.
+    :func:`lintel_fraction`): a doorway's side. ``origin`` (per wall: its group, split apart
+    along it by ``split_gap_m``): the wall behind shows wherever any piece of its group does --
+    a cabinet in front of a wall splits the wall's planes into pieces, one beyond each end.
 
     Returns
     -------
@@ -531,7 +534,10 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
             if (wide or deep) and not (apart is not None and apart >= config.protrusion_flush_colour):
                 continue  # painted like the wall behind: its jog
             ratio = near.position_m / back.position_m  # central projection of `back` onto `near`'s plane
-            projected = [(s0 * ratio, s1 * ratio) for s0, s1 in back.segments_m]
+            seen = back.segments_m if origin is None else [
+                s for w in walls if w.axis == back.axis and origin[w.wall_id] == origin[back.wall_id]
+                for s in w.segments_m]
+            projected = [(s0 * ratio, s1 * ratio) for s0, s1 in seen]
             reach0 = abs(n0) * (1 - ratio) + gap
             reach1 = abs(n1) * (1 - ratio) + gap
             left = any(q0 < n0 - gap and q1 >= n0 - reach0 for q0, q1 in projected)

@@ -414,6 +414,24 @@ def test_furniture_in_front_of_a_wall_seen_beyond_both_its_ends_is_not_a_wall():
     assert protrusions(_cabinet_scene(0.6), WallsConfig(protrusion_width_m=(0.0, 0.0))) == set()
 
 
+def test_the_wall_behind_furniture_counts_all_its_pieces():
+    import dataclasses
+
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import protrusions
+
+    # The wall behind the cabinet split into two pieces along it (split_gap_m: one beyond each
+    # end of the cabinet, its planes 0.9 m apart), its right piece a wall of its own (index 4).
+    face, wall, side, corner = _cabinet_scene(0.6)
+    left = dataclasses.replace(wall, segments_m=((-2.0, 0.1),))
+    right = dataclasses.replace(wall, wall_id=4, position_m=3.01, segments_m=((1.0, 2.5),))
+    walls = [face, left, side, corner, right]
+    config = WallsConfig()
+    assert protrusions(walls, config, origin=[0, 1, 2, 3, 1]) == {0, 2}  # one group: seen on both sides
+    assert protrusions(walls, config) == set()  # each piece alone shows beyond one end only
+    assert protrusions(walls, config, origin=[0, 1, 2, 3, 4]) == set()  # two groups: two walls
+
+
 def test_walls_without_the_furniture_are_renumbered_and_relabelled():
     from frame_parser.walls import _without
 

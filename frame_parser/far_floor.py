@@ -573,12 +573,21 @@ def _corner_lines(points_m: np.ndarray, assigned: np.ndarray,
             else:
                 keep[k] = False
                 assigned[own] = -1
+    return _kept(out, assigned, keep, lines, n_walls)
+
+
+def _kept(out: list[tuple[int, float, tuple[tuple[float, float], ...]]], assigned: np.ndarray, keep: np.ndarray,
+          lines: list[Wall], n_walls: int
+          ) -> tuple[list[tuple[int, float, tuple[tuple[float, float], ...]]], np.ndarray]:
+    """The far walls ``out`` that ``keep`` (bool per wall) keeps, and ``assigned`` renumbered to
+    match (a dropped wall's points must already lie on none); ``lines`` (the observed walls then
+    the far ones) is cut to match, in place."""
     if keep.all():
         return out, assigned
     index = np.full(len(out), -1, np.int64)
     index[keep] = n_walls + np.arange(keep.sum())
-    moved = assigned >= n_walls
-    assigned[moved] = index[assigned[moved] - n_walls]
+    far = assigned >= n_walls
+    assigned[far] = index[assigned[far] - n_walls]
     lines[n_walls:] = [line for line, kept in zip(lines[n_walls:], keep) if kept]
     return [line for line, kept in zip(out, keep) if kept], assigned
 
@@ -595,7 +604,8 @@ def _drop_seen_through(points_m: np.ndarray, assigned: np.ndarray,
     (``lines``: the observed walls then the far ones) whose rays cross a far wall within one of
     its segments show the floor going on behind it; where they number ``share`` times its own
     points or more, it is no wall, and its points lie on none (given to the farther line, they
-    would fail its face test: :func:`_faces`, ``face_keep_share``).
+    would fail its face test: :func:`_faces`, ``face_keep_share``); ``lines`` is cut to match,
+    in place.
     """
     assigned = assigned.copy()
     keep = np.ones(len(out), bool)
@@ -614,11 +624,4 @@ def _drop_seen_through(points_m: np.ndarray, assigned: np.ndarray,
         if own.sum() and behind.sum() >= share * own.sum():
             keep[k] = False
             assigned[own] = -1
-    if keep.all():
-        return out, assigned
-    # Renumber the far walls that stay.
-    index = np.full(len(out), -1, np.int64)
-    index[keep] = n_walls + np.arange(keep.sum())
-    far = assigned >= n_walls
-    assigned[far] = index[assigned[far] - n_walls]
-    return [line for line, kept in zip(out, keep) if kept], assigned
+    return _kept(out, assigned, keep, lines, n_walls)

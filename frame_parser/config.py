@@ -504,6 +504,9 @@ class IntervalsConfig:
 
     min_width_deg: float = 0.3
     """End points closer than this are one, degrees (the DP merges neighbours anyway)."""
+    furniture_ends: bool = True
+    """The ends of the faces the furniture rule took for furniture are end points too: where the
+    wall behind one may give way to another (ours; false = walls' segments and corners only)."""
 
 
 @dataclass(frozen=True)
@@ -554,6 +557,14 @@ class LayoutConfig:
     """... and, if it lies on a fitted plane, that plane's normal is within this of the wall's, degrees."""
     pixel_stride: int = 2
     """Cost evaluation uses every n-th pixel in both directions (speed)."""
+    furniture_back_weight: float = 0.0
+    """A pixel of a face the furniture rule dropped (``walls.protrusion_*``) against the wall it saw
+    behind the face: the face stands in front of that wall (ours; ``front_weight`` = off)."""
+    furniture_corner_weight: float = 0.05
+    """... against another wall no farther along the ray than that one: a corner hidden behind the
+    face (ours; ``front_weight`` = off)."""
+    furniture_reach_rel: float = 0.04
+    """... no farther by more than this fraction of the depth to the wall behind."""
     far_floor_weight: float = 1.0
     """Weight of a far-floor pixel (:mod:`frame_parser.far_floor`) against a wall that would stand
     in front of it, as of a reading seen through the wall (ours)."""

@@ -227,7 +227,7 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
                             rays_z, rgb, frame.camera_height_m, top_height, config)
     added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0, far=True)
              for k, (axis, position, segments) in enumerate(far)]
-    out_walls = WallSet(walls.walls + tuple(added), walls.labels) if added else walls
+    out_walls = WallSet(walls.walls + tuple(added), walls.labels, walls.furniture) if added else walls
     lintels = _lintels(lintel_runs, out_walls, (h, w), config) if lintel_runs else None
     return FarFloor(mask, face, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls, ~beyond, openings,
                     face_point, line_tolerances(points_m, config), point_wall, lintels)

@@ -133,6 +133,13 @@ def divide_field_of_view(intrinsics: CameraIntrinsics, frame: ManhattanFrame, wa
             point[wall.axis] = wall.position_m
             point[1 - wall.axis] = wall.side_end_m
             points.append(point)
+    if config.furniture_ends:
+        for face in walls.furniture:  # where the wall behind furniture may give way to another (ours)
+            for s in face.extent_m:
+                point = np.zeros(2)
+                point[face.axis] = face.position_m
+                point[1 - face.axis] = s
+                points.append(point)
     x_walls = [w for w in walls.walls if w.axis == 0]
     y_walls = [w for w in walls.walls if w.axis == 1]
     for a in x_walls:

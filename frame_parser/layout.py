@@ -182,6 +182,44 @@ def _sum_per_interval(interval, inside, penalty, n_intervals):  # pragma: no cov
     return n_in, against
 
 
+def behind_furniture(penalty: np.ndarray, t: np.ndarray, observed_disparity: np.ndarray, plane_labels: np.ndarray,
+                     walls: WallSet, config: LayoutConfig) -> None:
+    """Lower, in place, what a furniture face's pixels count against the walls that may stand behind it (ours).
+
+    The furniture rule (:func:`frame_parser.walls.protrusions`) saw a wall beyond both ends of
+    each face it dropped: over the face's pixels that wall counts ``furniture_back_weight``
+    against it, and any other wall no farther along the ray than it (by
+    ``furniture_reach_rel``: a corner hidden behind the face) ``furniture_corner_weight``, where
+    both would count ``front_weight`` as behind clutter. A wall farther than the one behind
+    would be seen through it; one nearer than the face, through the face.
+
+    Parameters
+    ----------
+    penalty : (n_w, N) float64
+        :func:`pixel_penalties`' result for the sampled pixels, changed in place.
+    t : (n_w, N) float64
+        Depth along each sampled pixel's ray to each wall; inf behind the camera.
+    observed_disparity : (N,) float64
+        1 / the reading's depth, 0 where none.
+    plane_labels : (N,) int
+        Each sampled pixel's plane (PlaneSet index, -1 none).
+    """
+    for face in walls.furniture:
+        backs = [j for j, wall in enumerate(walls.walls) if wall.axis == face.axis and not wall.backdrop
+                 and abs(wall.position_m - face.back_position_m) < 0.1]
+        if not backs:  # the wall behind is gone (a far or seen-through rule took it)
+            continue
+        back = min(backs, key=lambda j: abs(walls.walls[j].position_m - face.back_position_m))
+        on_face = np.flatnonzero(np.isin(plane_labels, face.planes))
+        if not len(on_face):
+            continue
+        reach = t[back, on_face] * (1.0 + config.furniture_reach_rel)
+        near = (t[:, on_face] <= reach) & (observed_disparity[on_face] > 1.0 / t[:, on_face])  # behind the face
+        penalty[:, on_face] = np.where(near, np.minimum(penalty[:, on_face], config.furniture_corner_weight),
+                                       penalty[:, on_face])
+        penalty[back, on_face] = np.minimum(penalty[back, on_face], config.furniture_back_weight)
+
+
 def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndarray, band: float,
                     config: LayoutConfig, measurable: np.ndarray | None = None) -> np.ndarray:
     """(n_w, N) how much each sampled pixel speaks against each wall (see ``LayoutConfig.cost``).
@@ -434,6 +472,8 @@ def extract_layout(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: Pl
             near_enough = seeing[:, None] & (t[:, in_band] >= sensor.min_range_m) & facing[:, in_band]
             measurable[:, in_band] = np.maximum(measurable[:, in_band], near_enough)
     penalty = pixel_penalties(sampled_wall.ravel(), observed, t, band, config, measurable)
+    if walls.furniture and config.cost == "occlusion":
+        behind_furniture(penalty, t, observed, planes.labels[::stride, ::stride].ravel(), walls, config)
     if far_floor is not None and config.cost == "occlusion":
         beyond = np.flatnonzero(far_floor.mask[::stride, ::stride].ravel())
         penalty[:, beyond] = config.far_floor_weight  # a wall in front of the floor seen beyond it: seen through

@@ -118,12 +118,39 @@ class Wall:
 
 
 @dataclass(frozen=True)
+class Furniture:
+    """A face :func:`protrusions` found standing in front of a wall (ours).
+
+    Attributes
+    ----------
+    planes : tuple of int
+        PlaneSet indices of the face.
+    axis : int
+        Axis of the face and of the wall behind it.
+    position_m : float
+        The face's coordinate along ``axis``, m (Manhattan frame, camera at 0).
+    extent_m : (float, float)
+        Its observed stretch along the other horizontal axis, m.
+    back_position_m : float
+        The coordinate of the wall behind it, m.
+    """
+
+    planes: tuple[int, ...]
+    axis: int
+    position_m: float
+    extent_m: tuple[float, float]
+    back_position_m: float
+
+
+@dataclass(frozen=True)
 class WallSet:
     """Result of Sec. II-D: observed walls first, then the four backdrop walls."""
 
     walls: tuple[Wall, ...]
     labels: np.ndarray
     """(H, W) int32 wall index of each pixel whose plane became a wall, -1 elsewhere."""
+    furniture: tuple["Furniture", ...] = ()
+    """The planes the furniture rule took for furniture, each with the wall seen behind it (ours)."""
 
     @property
     def observed(self) -> tuple[Wall, ...]:
@@ -249,6 +276,7 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         runs.append((run, run[low]))
         origin.append(group_id)
     kept = list(range(len(walls)))
+    faces: tuple[Furniture, ...] = ()
     if config.protrusion_width_m[1] > 0:
         point_ends = None
         if config.protrusion_corner_at_points and config.segment_end_percentile >= 0:
@@ -264,8 +292,12 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             sums = np.stack([np.bincount(flat[has], lab[has, c].astype(np.float64), len(walls)) for c in range(3)], 1)
             colours = dict(enumerate(sums / count[:, None]))
         under_lintel = {k for k, share in lintel.items() if share >= config.protrusion_lintel_share}
+        behind: dict[int, int] = {}
         furniture = protrusions(walls, config, frame.ceiling_height_m, at_border, at_bottom, point_ends, colours,
-                                under_lintel, origin)
+                                under_lintel, origin, behind)
+        faces = tuple(Furniture(walls[k].planes, walls[k].axis, walls[k].position_m,
+                                (walls[k].segments_m[0][0], walls[k].segments_m[-1][1]), walls[b].position_m)
+                      for k, b in sorted(behind.items()))
         if furniture:
             walls, labels = _without(walls, labels, furniture)
             kept = [k for k in kept if k not in furniture]
@@ -291,7 +323,7 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
             walls.append(Wall(len(walls), axis, position, (segment,), True, (), (0.0, float(top)), 0, blind=True))
     if config.end_face_m > 0:
         walls = walls + _side_faces(walls, labels, rotation, config, top, depth_m, intrinsics)
-    return WallSet(tuple(walls), labels)
+    return WallSet(tuple(walls), labels, faces)
 
 
 def _side_faces(walls: list[Wall], labels: np.ndarray, camera_from_manhattan: np.ndarray, config: WallsConfig,
@@ -470,7 +502,7 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
                 at_border: dict[int, tuple[bool, bool]] | None = None, at_bottom: set[int] = frozenset(),
                 point_ends: dict[int, tuple[float, float]] | None = None,
                 colours: dict[int, np.ndarray] | None = None, under_lintel: set[int] = frozenset(),
-                origin: list[int] | None = None) -> set[int]:
+                origin: list[int] | None = None, behind: dict[int, int] | None = None) -> set[int]:
     """Walls that are furniture standing in front of a wall seen on both sides of it (ours).
 
     A narrow plane (its observed extent within ``protrusion_width_m``)
@@ -562,6 +594,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
             if not (left and right):
                 continue
             found.add(near.wall_id)
+            if behind is not None:
+                behind[near.wall_id] = back.wall_id
             # Its side faces: perpendicular, at one of its ends, between it and the wall behind (their
             # seen stretches run to their end bins' edges, up to a bin beyond their points).
             side_gap = gap + config.bin_m * config.side_face_bins

@@ -432,6 +432,85 @@ def test_the_wall_behind_furniture_counts_all_its_pieces():
     assert protrusions(walls, config, origin=[0, 1, 2, 3, 4]) == set()  # two groups: two walls
 
 
+def test_the_furniture_rule_names_the_wall_it_saw_behind_each_face():
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import protrusions
+
+    behind: dict[int, int] = {}
+    assert protrusions(_cabinet_scene(0.6), WallsConfig(), behind=behind) == {0, 2}
+    assert behind == {0: 1}  # the face, not its side face, and the wall y = 3.0
+    behind.clear()
+    protrusions(_cabinet_scene(1.4), WallsConfig(), behind=behind)
+    assert behind == {}
+
+
+def _furniture_before_a_doorway():
+    """A cabinet face y = 1.0 from x = -0.2 to 0.2 before the wall y = 1.5, whose doorway beyond it
+    shows the floor up to the far wall y = 4.0; a side wall x = 0.1 meets the wall behind; camera at
+    the origin looking along +y. Returns the walls, the face, and rays through the face's middle."""
+    from frame_parser.walls import Furniture, Wall, WallSet
+
+    back = Wall(0, 1, 1.5, ((-2.0, -0.6),), False, (), (0.0, 2.4), 5000)
+    far = Wall(1, 1, 4.0, ((-0.6, 0.6),), False, (), (0.0, 2.4), 5000)
+    side = Wall(2, 0, 0.1, ((1.5, 3.0),), False, (), (0.0, 2.4), 3000)
+    face = Furniture((7,), 1, 1.0, (-0.2, 0.2), 1.5)
+    walls = WallSet((back, far, side), np.zeros((1, 1), np.int32), (face,))
+    x = np.array([-0.15, -0.05, 0.08, 0.15])  # where the rays cross the face, m
+    rays = np.stack([x, np.ones(4), np.zeros(4)], 1)  # (N, 3) Manhattan, y = 1 at the face
+    return walls, rays
+
+
+def test_a_furniture_face_counts_for_the_wall_behind_it_and_a_corner_it_hides_not_for_one_seen_through():
+    from frame_parser.config import LayoutConfig
+    from frame_parser.layout import behind_furniture, wall_depths
+
+    walls, rays = _furniture_before_a_doorway()
+    t = wall_depths(rays, walls)  # (3, 4): back 1.5, far 4.0, side 0.1 / x (inf left of it)
+    observed = np.ones(4)  # each pixel read on the face, 1 m along its ray
+    on_face = np.array([7, 7, 7, 7])
+    config = LayoutConfig()
+    penalty = np.full((3, 4), config.front_weight)  # each pixel clutter in front of every wall ...
+    penalty[2, 3] = 1.0  # ... but the side wall, which this ray meets before the face: seen through it
+    behind_furniture(penalty, t, observed, on_face, walls, config)
+    # The wall behind: free; the far wall, seen through it: still clutter's weight; the side wall
+    # met between the face and the wall behind (x = 0.08: at 1.25 m): nearly free; met behind the
+    # camera (x < 0) or before the face (x = 0.15, at 0.67 m): unchanged.
+    np.testing.assert_allclose(penalty[0], [0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(penalty[1], [0.3, 0.3, 0.3, 0.3])
+    np.testing.assert_allclose(penalty[2], [0.3, 0.3, config.furniture_corner_weight, 1.0])
+    # A pixel on no plane of the face: unchanged.
+    other = np.full((3, 4), 0.3)
+    behind_furniture(other, t, observed, np.array([7, 7, 7, -1]), walls, config)
+    assert other[0, 3] == 0.3 and other[0, 0] == 0.0
+    # Off (the weights at front_weight), or the wall behind gone: nothing changes.
+    off = np.full((3, 4), 0.3)
+    behind_furniture(off, t, observed, on_face, walls,
+                     LayoutConfig(furniture_back_weight=0.3, furniture_corner_weight=0.3))
+    np.testing.assert_allclose(off, 0.3)
+    import dataclasses
+    gone = dataclasses.replace(walls, furniture=(dataclasses.replace(walls.furniture[0], back_position_m=2.5),))
+    off = np.full((3, 4), 0.3)
+    behind_furniture(off, t, observed, on_face, gone, config)
+    np.testing.assert_allclose(off, 0.3)
+
+
+def test_the_ends_of_a_furniture_face_are_interval_end_points():
+    from frame_parser.config import IntervalsConfig
+    from frame_parser.intervals import divide_field_of_view
+    from frame_parser.manhattan import ManhattanFrame
+
+    walls, _ = _furniture_before_a_doorway()
+    intrinsics = CameraIntrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    rotation = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # looking along +y, level
+    frame = ManhattanFrame(True, "", 0, np.array([0.0, -1.0, 0.0]), rotation, 1.4, -1, None,
+                           np.zeros(0, np.int8), (), np.zeros(4))
+    ends = np.arctan2(np.array([-0.2, 0.2]), 1.0)
+    with_ends = divide_field_of_view(intrinsics, frame, walls, IntervalsConfig()).edges_rad
+    without = divide_field_of_view(intrinsics, frame, walls, IntervalsConfig(furniture_ends=False)).edges_rad
+    assert all(np.isclose(with_ends, a).any() for a in ends)
+    assert not any(np.isclose(without, a).any() for a in ends)
+
+
 def test_walls_without_the_furniture_are_renumbered_and_relabelled():
     from frame_parser.walls import _without
 

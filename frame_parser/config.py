@@ -565,6 +565,10 @@ class LayoutConfig:
     face (ours; ``front_weight`` = off)."""
     furniture_reach_rel: float = 0.04
     """... no farther by more than this fraction of the depth to the wall behind."""
+    furniture_corner_gap_m: float = 0.15
+    """A room wall whose seen stretch ends this near the face's line or the wall behind's meets
+    the wall behind at a corner the face hides: the nearer of the two counts
+    ``furniture_back_weight`` (ours; 0 = the wall behind only unless exactly there), m."""
     far_floor_weight: float = 1.0
     """Weight of a far-floor pixel (:mod:`frame_parser.far_floor`) against a wall that would stand
     in front of it, as of a reading seen through the wall (ours)."""

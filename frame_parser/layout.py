@@ -188,10 +188,12 @@ def behind_furniture(penalty: np.ndarray, t: np.ndarray, observed_disparity: np.
 
     The furniture rule (:func:`frame_parser.walls.protrusions`) saw a wall beyond both ends of
     each face it dropped: over the face's pixels that wall counts ``furniture_back_weight``
-    against it, and any other wall no farther along the ray than it (by
-    ``furniture_reach_rel``: a corner hidden behind the face) ``furniture_corner_weight``, where
-    both would count ``front_weight`` as behind clutter. A wall farther than the one behind
-    would be seen through it; one nearer than the face, through the face.
+    against it, and any other wall behind the face and no farther along the ray than it (by
+    ``furniture_reach_rel``) ``furniture_corner_weight``, where both would count
+    ``front_weight`` as behind clutter. Where a room wall meets the wall behind at a corner the
+    face hides (:func:`_meeting_behind`), the nearer of the two along each ray counts
+    ``furniture_back_weight``. A wall farther than the one behind would be seen through it; one
+    nearer than the face, through the face.
 
     Parameters
     ----------
@@ -217,7 +219,25 @@ def behind_furniture(penalty: np.ndarray, t: np.ndarray, observed_disparity: np.
         near = (t[:, on_face] <= reach) & (observed_disparity[on_face] > 1.0 / t[:, on_face])  # behind the face
         penalty[:, on_face] = np.where(near, np.minimum(penalty[:, on_face], config.furniture_corner_weight),
                                        penalty[:, on_face])
-        penalty[back, on_face] = np.minimum(penalty[back, on_face], config.furniture_back_weight)
+        # Over each ray, the nearest of the wall behind and the room walls meeting it behind the
+        # face (a corner the face hides) is the one that stands there.
+        candidates = [back] + _meeting_behind(face, back, walls, config.furniture_corner_gap_m)
+        depth = np.where(near[candidates], t[candidates][:, on_face], np.inf)
+        depth[0] = t[back, on_face]
+        first = np.asarray(candidates)[np.argmin(depth, axis=0)]
+        penalty[first, on_face] = np.minimum(penalty[first, on_face], config.furniture_back_weight)
+
+
+def _meeting_behind(face, back: int, walls: WallSet, gap_m: float) -> list[int]:
+    """Observed walls at right angles to a furniture face whose seen stretch ends, on the face's
+    side of the camera, within ``gap_m`` of the face's line (hidden behind it from there) or of the
+    wall behind's (meeting it at a corner): the walls a corner behind the face may join (ours)."""
+    face_at, back_at = abs(face.position_m), abs(walls.walls[back].position_m)
+    side = np.sign(face.position_m)
+    return [j for j, wall in enumerate(walls.walls)
+            if wall.axis != face.axis and not wall.backdrop
+            and any(np.sign(end) == side and min(abs(abs(end) - face_at), abs(abs(end) - back_at)) <= gap_m
+                    for segment in wall.segments_m for end in segment)]
 
 
 def pixel_penalties(best: np.ndarray, observed_disparity: np.ndarray, t: np.ndarray, band: float,

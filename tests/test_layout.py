@@ -446,13 +446,14 @@ def test_the_furniture_rule_names_the_wall_it_saw_behind_each_face():
 
 def _furniture_before_a_doorway():
     """A cabinet face y = 1.0 from x = -0.2 to 0.2 before the wall y = 1.5, whose doorway beyond it
-    shows the floor up to the far wall y = 4.0; a side wall x = 0.1 meets the wall behind; camera at
-    the origin looking along +y. Returns the walls, the face, and rays through the face's middle."""
+    shows the floor up to the far wall y = 4.0; a wall x = 0.1 seen from y = 0.2 to 0.6 only (meeting
+    neither the face's line nor the wall behind); camera at the origin looking along +y. Returns the
+    walls and rays through the face."""
     from frame_parser.walls import Furniture, Wall, WallSet
 
     back = Wall(0, 1, 1.5, ((-2.0, -0.6),), False, (), (0.0, 2.4), 5000)
     far = Wall(1, 1, 4.0, ((-0.6, 0.6),), False, (), (0.0, 2.4), 5000)
-    side = Wall(2, 0, 0.1, ((1.5, 3.0),), False, (), (0.0, 2.4), 3000)
+    side = Wall(2, 0, 0.1, ((0.2, 0.6),), False, (), (0.0, 2.4), 3000)
     face = Furniture((7,), 1, 1.0, (-0.2, 0.2), 1.5)
     walls = WallSet((back, far, side), np.zeros((1, 1), np.int32), (face,))
     x = np.array([-0.15, -0.05, 0.08, 0.15])  # where the rays cross the face, m
@@ -472,7 +473,7 @@ def test_a_furniture_face_counts_for_the_wall_behind_it_and_a_corner_it_hides_no
     penalty = np.full((3, 4), config.front_weight)  # each pixel clutter in front of every wall ...
     penalty[2, 3] = 1.0  # ... but the side wall, which this ray meets before the face: seen through it
     behind_furniture(penalty, t, observed, on_face, walls, config)
-    # The wall behind: free; the far wall, seen through it: still clutter's weight; the side wall
+    # The wall behind: free; the far wall, seen through it: still clutter's weight; the wall x = 0.1
     # met between the face and the wall behind (x = 0.08: at 1.25 m): nearly free; met behind the
     # camera (x < 0) or before the face (x = 0.15, at 0.67 m): unchanged.
     np.testing.assert_allclose(penalty[0], [0.0, 0.0, 0.0, 0.0])
@@ -492,6 +493,34 @@ def test_a_furniture_face_counts_for_the_wall_behind_it_and_a_corner_it_hides_no
     off = np.full((3, 4), 0.3)
     behind_furniture(off, t, observed, on_face, gone, config)
     np.testing.assert_allclose(off, 0.3)
+
+
+def test_a_room_corner_hidden_behind_furniture_is_where_the_nearer_wall_takes_over():
+    from frame_parser.config import LayoutConfig
+    from frame_parser.layout import behind_furniture, wall_depths
+    from frame_parser.walls import Furniture, Wall, WallSet
+
+    # A cabinet face y = 1.0 from x = 0.2 to 0.6 before the wall y = 1.5; the room's side wall x = 0.7
+    # seen up to y = 1.0, where the face hides it, so their corner (0.7, 1.5) lies behind the face.
+    def scene(side_end_m):
+        back = Wall(0, 1, 1.5, ((-2.0, 0.1),), False, (), (0.0, 2.4), 5000)
+        side = Wall(1, 0, 0.7, ((0.0, side_end_m),), False, (), (0.0, 2.4), 3000)
+        face = Furniture((7,), 1, 1.0, (0.2, 0.6), 1.5)
+        return WallSet((back, side), np.zeros((1, 1), np.int32), (face,))
+
+    x = np.array([0.3, 0.55])  # rays crossing the face left and right of the corner's direction (0.467)
+    rays = np.stack([x, np.ones(2), np.zeros(2)], 1)
+    config = LayoutConfig()
+    for side_end, side_first in ((1.0, 0.0), (1.45, 0.0), (0.5, config.furniture_corner_weight)):
+        walls = scene(side_end)
+        t = wall_depths(rays, walls)  # the side wall meets the right ray at 1.27 m, before the wall behind
+        penalty = np.full((2, 2), config.front_weight)
+        behind_furniture(penalty, t, np.ones(2), np.array([7, 7]), walls, config)
+        # Left of the corner the wall behind; right of it the side wall, if it runs on to the face's
+        # line or the wall behind's (seen to 0.5 m it ends short of both: the wall behind stays first).
+        assert penalty[0, 0] == 0.0 and penalty[1, 0] == config.front_weight  # the side wall there lies beyond
+        assert penalty[1, 1] == side_first
+        assert penalty[0, 1] == (config.furniture_corner_weight if side_first == 0.0 else 0.0)
 
 
 def test_the_ends_of_a_furniture_face_are_interval_end_points():

@@ -285,6 +285,9 @@ class WallsConfig:
     walls (one per axis) are offered there, unobserved like the backdrop (ours; 0 = off)."""
     blind_missing_share: float = 0.03
     """... the share of a band column's pixels that may hold readings (speckle)."""
+    blind_all_rows: bool = True
+    """... its segment spanning the band's rays in the image's top, middle and bottom rows, not the
+    middle row's only: a pitched camera's columns sweep other angles at the top and bottom (ours)."""
     blind_merge_m: float = 0.1
     """A backdrop face this near a blind wall, parallel, is the same wall: the blind wall takes the
     face's position and place, m (two hypotheses for one wall split its pixels; ours; 0 = both)."""

@@ -318,7 +318,8 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
         walls.append(Wall(len(walls), axis, float(position), (), True, (), (0.0, float(top)), 0))
     if config.blind_border_px > 0 and near_m > 0 and far_m > near_m and walls:
         for axis, position, segment in blind_walls(depth_m, intrinsics, rotation, height, near_m, far_m,
-                                                    config.blind_border_px, config.blind_missing_share):
+                                                    config.blind_border_px, config.blind_missing_share,
+                                                    all_rows=config.blind_all_rows):
             walls, position = _blind_takes_face(walls, axis, position, config.blind_merge_m)
             walls.append(Wall(len(walls), axis, position, (segment,), True, (), (0.0, float(top)), 0, blind=True))
     if config.end_face_m > 0:
@@ -414,7 +415,8 @@ def _blind_takes_face(walls: list[Wall], axis: int, position_m: float, merge_m: 
 
 def blind_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarray,
                 camera_height_m: float, near_m: float, far_m: float, min_px: int, missing_share: float,
-                closeness: float = 0.8, min_across: float = 0.2) -> list[tuple[int, float, tuple[float, float]]]:
+                closeness: float = 0.8, min_across: float = 0.2,
+                all_rows: bool = True) -> list[tuple[int, float, tuple[float, float]]]:
     """Hypothesis walls where a side of the image has no readings though the floor would (ours).
 
     A column without readings from top to bottom, whose bottom pixel's ray
@@ -425,7 +427,9 @@ def blind_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, camera_from_m
     rays meet it no farther than ``closeness`` x ``near_m`` (the band's ray
     nearest to running along it decides), skipped where its rays run within
     ``min_across`` (the sine) of along it; its segment runs between the
-    band's two edge rays.
+    band's two edge rays, in the image's middle row, or with ``all_rows`` in
+    its top, middle and bottom rows (a pitched camera's columns sweep other
+    angles there; ours).
 
     Returns
     -------
@@ -459,6 +463,13 @@ def blind_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, camera_from_m
                 continue
             position = float(np.sign(across[0]) * closeness * near_m * np.min(np.abs(across)))
             along = position / across * band_m[:, 1 - axis]  # where the band's rays meet it, along it
+            if all_rows:
+                # Under a pitched or rolled camera the band's columns sweep other angles at the image's
+                # top and bottom than at its middle: its segment spans those rows' rays too.
+                rim = np.concatenate([np.arange(c0, c1) + r * w for r in (0, h - 1)])
+                rim_m = np.stack([x_n[rim], y_n[rim], np.ones(len(rim))], 1) @ camera_from_manhattan
+                rim_m = rim_m[rim_m[:, axis] * np.sign(position) > 1e-9]  # rays that meet it
+                along = np.concatenate([along, position / rim_m[:, axis] * rim_m[:, 1 - axis]])
             out.append((axis, position, (float(along.min()), float(along.max()))))
     return out
 

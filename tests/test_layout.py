@@ -326,7 +326,8 @@ def test_a_side_of_the_image_without_readings_where_the_floor_would_be_read_gets
 
     k, rotation, depth_m = _room_view()
     depth_m[:, :12] = 0.0  # something nearer than the sensor reads blocks the image's left side
-    found = blind_walls(depth_m, k, rotation, 1.4, near_m=0.5, far_m=4.0, min_px=8, missing_share=0.03)
+    found = blind_walls(depth_m, k, rotation, 1.4, near_m=0.5, far_m=4.0, min_px=8, missing_share=0.03,
+                        all_rows=False)
     assert {axis for axis, _, _ in found} == {0, 1}  # one hypothesis per axis
     x_n, y_n = k.normalized_grid()
     band_m = np.stack([x_n[24, :12], y_n[24, :12], np.ones(12)], -1) @ rotation
@@ -335,6 +336,15 @@ def test_a_side_of_the_image_without_readings_where_the_floor_would_be_read_gets
         assert np.all(depth > 0) and np.all(depth <= 0.8 * 0.5 + 1e-9)  # nearer than the sensor reads
         along = depth * band_m[:, 1 - axis]
         assert s0 == pytest.approx(along.min()) and s1 == pytest.approx(along.max())
+    # Pitched down, the band's columns sweep other angles at the image's top and bottom: with
+    # all_rows (the default) its segment spans the rays of the band's every pixel there too.
+    spans = {axis: segment for axis, _, segment in found}
+    rays_m = np.stack([x_n[:, :12], y_n[:, :12], np.ones((48, 12))], -1).reshape(-1, 3) @ rotation
+    for axis, position, (s0, s1) in blind_walls(depth_m, k, rotation, 1.4, 0.5, 4.0, 8, 0.03):
+        meets = rays_m[rays_m[:, axis] * np.sign(position) > 0]
+        along = position / meets[:, axis] * meets[:, 1 - axis]
+        assert s0 <= along.min() + 1e-9 and s1 >= along.max() - 1e-9
+        assert s1 - s0 > spans[axis][1] - spans[axis][0] + 0.01  # wider than the middle row's
     # Not blind: too narrow a band, a band with readings, a floor beyond the range (nothing to miss).
     assert blind_walls(depth_m, k, rotation, 1.4, 0.5, 4.0, min_px=20, missing_share=0.03) == []
     speckled = depth_m.copy()

@@ -285,6 +285,9 @@ class WallsConfig:
     walls (one per axis) are offered there, unobserved like the backdrop (ours; 0 = off)."""
     blind_missing_share: float = 0.03
     """... the share of a band column's pixels that may hold readings (speckle)."""
+    blind_inner: bool = True
+    """... a band between columns with readings too, not only one at the image's side: a door's
+    frame passing close by the camera (ours)."""
     blind_all_rows: bool = True
     """... its segment spanning the band's rays in the image's top, middle and bottom rows, not the
     middle row's only: a pitched camera's columns sweep other angles at the top and bottom (ours)."""

@@ -319,7 +319,7 @@ def find_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, planes: PlaneS
     if config.blind_border_px > 0 and near_m > 0 and far_m > near_m and walls:
         for axis, position, segment in blind_walls(depth_m, intrinsics, rotation, height, near_m, far_m,
                                                     config.blind_border_px, config.blind_missing_share,
-                                                    all_rows=config.blind_all_rows):
+                                                    all_rows=config.blind_all_rows, inner=config.blind_inner):
             walls, position = _blind_takes_face(walls, axis, position, config.blind_merge_m)
             walls.append(Wall(len(walls), axis, position, (segment,), True, (), (0.0, float(top)), 0, blind=True))
     if config.end_face_m > 0:
@@ -416,14 +416,15 @@ def _blind_takes_face(walls: list[Wall], axis: int, position_m: float, merge_m: 
 def blind_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, camera_from_manhattan: np.ndarray,
                 camera_height_m: float, near_m: float, far_m: float, min_px: int, missing_share: float,
                 closeness: float = 0.8, min_across: float = 0.2,
-                all_rows: bool = True) -> list[tuple[int, float, tuple[float, float]]]:
+                all_rows: bool = True, inner: bool = True) -> list[tuple[int, float, tuple[float, float]]]:
     """Hypothesis walls where a side of the image has no readings though the floor would (ours).
 
     A column without readings from top to bottom, whose bottom pixel's ray
     would meet the floor within ``[near_m, far_m]``, looks at something nearer
     than the sensor reads: a camera in a doorway, a wall's end beside it. For
     each band of such columns, at least ``min_px`` wide, that reaches the
-    image's left or right side, one wall per axis is placed where the band's
+    image's left or right side -- or, with ``inner``, lies between columns
+    with readings (a door's frame close by) -- one wall per axis is placed where the band's
     rays meet it no farther than ``closeness`` x ``near_m`` (the band's ray
     nearest to running along it decides), skipped where its rays run within
     ``min_across`` (the sine) of along it; its segment runs between the
@@ -436,9 +437,11 @@ def blind_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, camera_from_m
     list of (axis, position_m, (s0, s1))
     """
     h, w = depth_m.shape
-    if min((depth_m[:, 0] > 0).sum(), (depth_m[:, -1] > 0).sum()) > missing_share * h:
+    if not inner and min((depth_m[:, 0] > 0).sum(), (depth_m[:, -1] > 0).sum()) > missing_share * h:
         return []  # neither side of the image is blind (the common case, and cheap to tell)
     blind = (depth_m > 0).sum(axis=0) <= missing_share * h
+    if not blind.any():
+        return []
     x_n, y_n = intrinsics.normalized_pixels()
     rays_m = np.stack([x_n[(h - 1) * w:], y_n[(h - 1) * w:], np.ones(w)], 1) @ camera_from_manhattan  # bottom row
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -449,6 +452,11 @@ def blind_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, camera_from_m
         bands.append((0, int(np.argmin(blind)) if not blind.all() else w))
     if blind[-1] and not blind.all():
         bands.append((w - int(np.argmin(blind[::-1])), w))
+    if inner:  # bands with readings on both sides: a door's frame passing close by (ours)
+        change = np.flatnonzero(np.diff(blind.astype(np.int8)))
+        starts, ends = change[blind[change + 1]] + 1, change[~blind[change + 1]] + 1
+        bands += [(int(c0), int(c1)) for c0, c1 in zip(starts, ends[ends > starts[0]] if len(starts) else ends)
+                  if 0 < c0 and c1 < w]
     out = []
     for c0, c1 in bands:
         if c1 - c0 < min_px:

@@ -353,6 +353,17 @@ def test_a_side_of_the_image_without_readings_where_the_floor_would_be_read_gets
     assert blind_walls(depth_m, k, rotation, 1.4, 0.5, 0.6, 8, 0.03) == []
     k2, rotation2, clear = _room_view()
     assert blind_walls(clear, k2, rotation2, 1.4, 0.5, 4.0, 8, 0.03) == []
+    # A band between columns with readings (a door's frame passing close by): hypotheses where its
+    # rays meet them, nearer than the sensor reads (walls.blind_inner; off: none).
+    framed = clear.copy()
+    framed[:, 40:52] = 0.0
+    inner = blind_walls(framed, k2, rotation2, 1.4, 0.5, 4.0, 8, 0.03)
+    assert inner and all(abs(position) <= 0.8 * 0.5 for _, position, _ in inner)
+    band_m = np.stack([x_n[:, 40:52].ravel(), y_n[:, 40:52].ravel(), np.ones(48 * 12)], -1) @ rotation2
+    for axis, position, (s0, s1) in inner:
+        along = position / band_m[:, axis] * band_m[:, 1 - axis]
+        assert s0 == pytest.approx(along.min()) and s1 == pytest.approx(along.max())
+    assert blind_walls(framed, k2, rotation2, 1.4, 0.5, 4.0, 8, 0.03, inner=False) == []
 
 
 def test_a_backdrop_face_beside_a_blind_wall_is_that_wall():

@@ -120,26 +120,20 @@ def divide_field_of_view(intrinsics: CameraIntrinsics, frame: ManhattanFrame, wa
     also where a reveal hypothesis ends (``Wall.side_end_m``; ours)."""
     forward, right = horizontal_axes(frame.camera_from_manhattan)
     lo, hi = field_of_view(intrinsics, frame.camera_from_manhattan, forward, right)
+    def on_line(axis: int, position_m: float, along_m: float) -> np.ndarray:
+        point = np.zeros(2)
+        point[axis], point[1 - axis] = position_m, along_m
+        return point
+
     points = []
     for wall in walls.walls:
         for s0, s1 in wall.segments_m + wall.low_segments_m:
-            for s in (s0, s1):
-                point = np.zeros(2)
-                point[wall.axis] = wall.position_m
-                point[1 - wall.axis] = s
-                points.append(point)
+            points += [on_line(wall.axis, wall.position_m, s0), on_line(wall.axis, wall.position_m, s1)]
         if wall.side_end_m is not None:  # where a reveal ends (ours)
-            point = np.zeros(2)
-            point[wall.axis] = wall.position_m
-            point[1 - wall.axis] = wall.side_end_m
-            points.append(point)
+            points.append(on_line(wall.axis, wall.position_m, wall.side_end_m))
     if config.furniture_ends:
         for face in walls.furniture:  # where the wall behind furniture may give way to another (ours)
-            for s in face.extent_m:
-                point = np.zeros(2)
-                point[face.axis] = face.position_m
-                point[1 - face.axis] = s
-                points.append(point)
+            points += [on_line(face.axis, face.position_m, s) for s in face.extent_m]
     x_walls = [w for w in walls.walls if w.axis == 0]
     y_walls = [w for w in walls.walls if w.axis == 1]
     for a in x_walls:

@@ -437,26 +437,20 @@ def blind_walls(depth_m: np.ndarray, intrinsics: CameraIntrinsics, camera_from_m
     list of (axis, position_m, (s0, s1))
     """
     h, w = depth_m.shape
-    if not inner and min((depth_m[:, 0] > 0).sum(), (depth_m[:, -1] > 0).sum()) > missing_share * h:
-        return []  # neither side of the image is blind (the common case, and cheap to tell)
     blind = (depth_m > 0).sum(axis=0) <= missing_share * h
     if not blind.any():
-        return []
+        return []  # the common case
     x_n, y_n = intrinsics.normalized_pixels()
     rays_m = np.stack([x_n[(h - 1) * w:], y_n[(h - 1) * w:], np.ones(w)], 1) @ camera_from_manhattan  # bottom row
     with np.errstate(divide="ignore", invalid="ignore"):
         floor_depth = np.where(rays_m[:, 2] < 0, camera_height_m / -rays_m[:, 2], np.inf)
     blind &= (floor_depth >= near_m) & (floor_depth <= far_m)
-    bands = []
-    if blind[0]:
-        bands.append((0, int(np.argmin(blind)) if not blind.all() else w))
-    if blind[-1] and not blind.all():
-        bands.append((w - int(np.argmin(blind[::-1])), w))
-    if inner:  # bands with readings on both sides: a door's frame passing close by (ours)
-        change = np.flatnonzero(np.diff(blind.astype(np.int8)))
-        starts, ends = change[blind[change + 1]] + 1, change[~blind[change + 1]] + 1
-        bands += [(int(c0), int(c1)) for c0, c1 in zip(starts, ends[ends > starts[0]] if len(starts) else ends)
-                  if 0 < c0 and c1 < w]
+    # Runs of blind columns [c0, c1): the image's left side's, its right side's, then (``inner``)
+    # those with readings on both sides -- a door's frame passing close by (ours).
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], blind.astype(np.int8), [0]])))
+    runs = [(int(c0), int(c1)) for c0, c1 in zip(edges[::2], edges[1::2])]
+    bands = ([r for r in runs if r[0] == 0] + [r for r in runs if r[1] == w and r[0] > 0]
+             + ([r for r in runs if 0 < r[0] and r[1] < w] if inner else []))
     out = []
     for c0, c1 in bands:
         if c1 - c0 < min_px:

@@ -476,6 +476,11 @@ class FarFloorConfig:
     face_keep_share: float = 0.5
     """A wall whose points keep their faces less often than this after the colour test keeps none:
     furniture (a desk's legs, a chair's) with the wall showing over and between it."""
+    furniture_before_m: float = 1.0
+    """A far wall the face test takes for furniture (``face_keep_share``) whose rays through an end
+    of its extent go on to meet another wall's line -- observed or far, seen somewhere, not
+    furniture -- at most this farther is dropped, and its points' faces with it: a box or a
+    cabinet's side before the next room's wall, which shows over it (ours; 0 = kept)."""
     bare_stop: bool = True
     """A floor-coloured stretch without depth that lacks the floor's texture -- no edgel where a
     textured floor's grout lines or boards would show several -- is a wall's face, not floor: a

@@ -223,8 +223,18 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     top_height = frame.ceiling_height_m or frame.camera_height_m
     face_point = None
     if config.face_to_read and (beyond & (point_wall >= 0)).any():
-        face_point = _faces(np.flatnonzero(beyond & (point_wall >= 0)), columns, stop_rows, t, point_wall, read,
-                            rays_z, rgb, frame.camera_height_m, top_height, config)
+        face_point, furniture = _faces(np.flatnonzero(beyond & (point_wall >= 0)), columns, stop_rows, t, point_wall,
+                                       read, rays_z, rgb, frame.camera_height_m, top_height, config)
+        furniture = np.pad(furniture, (0, len(walls.walls) + len(far) - len(furniture)))[len(walls.walls):]
+        if config.furniture_before_m > 0 and furniture.any():
+            dropped = _furniture_before_walls(far, furniture, walls, config.furniture_before_m)
+            if dropped.any():
+                # What stands there hides the wall behind: no wall, and its foot is no evidence.
+                gone = np.isin(point_wall, len(walls.walls) + np.flatnonzero(dropped))
+                face[face_rows[:, gone], np.broadcast_to(columns, face_rows.shape)[:, gone]] = False
+                point_wall[gone] = -1
+                far, point_wall = _kept(far, point_wall, ~dropped, list(walls.walls) + [
+                    Wall(-1, a, pos, seg, True, (), (0.0, 0.0), 0) for a, pos, seg in far], len(walls.walls))
     added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0, far=True)
              for k, (axis, position, segments) in enumerate(far)]
     out_walls = WallSet(walls.walls + tuple(added), walls.labels, walls.furniture) if added else walls
@@ -349,8 +359,9 @@ def line_tolerances(points_m: np.ndarray, config: FarFloorConfig) -> np.ndarray:
 
 def _faces(points: np.ndarray, columns: np.ndarray, stop_rows: np.ndarray, depth_m: np.ndarray,
            point_wall: np.ndarray, read: np.ndarray, rays_z: np.ndarray, rgb: np.ndarray, camera_height_m: float,
-           top_m: float, config: FarFloorConfig) -> np.ndarray | None:
-    """(H, W) int32 :attr:`FarFloor.face_point` for the boundary points ``points`` (indices), or None.
+           top_m: float, config: FarFloorConfig) -> tuple[np.ndarray | None, np.ndarray]:
+    """(H, W) int32 :attr:`FarFloor.face_point` for the boundary points ``points`` (indices), or
+    None; and per wall (index of ``point_wall``) whether it is furniture (see below).
 
     Each one's column from its stop row up to the row under the column's nearest reading above
     it, no higher than where a wall standing on the point reaches ``top_m`` above the floor
@@ -374,12 +385,39 @@ def _faces(points: np.ndarray, columns: np.ndarray, stop_rows: np.ndarray, depth
         after = np.bincount(walls_of[keep[points]], minlength=len(before))
         furniture = (before > 0) & (after < config.face_keep_share * before)
         keep &= ~furniture[np.maximum(point_wall, 0)]
+    else:
+        furniture = np.zeros(point_wall.max() + 1, bool)
     shown = keep[point] & (height <= top_m)
     if not shown.any():
-        return None
+        return None, furniture
     out = np.full(read.shape, -1, np.int32)
     out[rows[shown], cols[shown]] = point[shown]
-    return out
+    return out, furniture
+
+
+def _furniture_before_walls(far: list[tuple[int, float, tuple[tuple[float, float], ...]]], furniture: np.ndarray,
+                            walls: WallSet, before_m: float) -> np.ndarray:
+    """(K,) bool: the far walls ``far`` to drop -- those the face test took for furniture
+    (``furniture``, per far wall) whose rays through an end of their extent go on to meet another
+    wall's line, observed or far and not itself furniture, at most ``before_m`` farther: a box
+    before the next room's wall ends the floor's run there, the wall shows over it (ours)."""
+    lines = [(w.axis, w.position_m) for w in walls.walls if not w.blind and w.segments_m]
+    lines += [(axis, position) for (axis, position, segments), furn in zip(far, furniture) if not furn and segments]
+    drop = np.zeros(len(far), bool)
+    for k, (axis, position, segments) in enumerate(far):
+        if not furniture[k] or not segments:
+            continue
+        ends_m = np.zeros((2, 2))
+        ends_m[:, axis] = position
+        ends_m[:, 1 - axis] = (segments[0][0], segments[-1][1])
+        for other_axis, other in lines:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                scale = other / ends_m[:, other_axis]  # the rays through the ends meet its line at scale * end
+            farther = (scale > 1.0) & ((scale - 1.0) * np.linalg.norm(ends_m, axis=1) <= before_m)
+            if farther.any():
+                drop[k] = True
+                break
+    return drop
 
 
 def _colour_changes(rows: np.ndarray, cols: np.ndarray, point: np.ndarray, height: np.ndarray, rgb: np.ndarray,

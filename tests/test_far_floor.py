@@ -404,6 +404,26 @@ def test_a_box_beyond_the_range_shows_the_wall_over_it_and_gets_no_face():
 
 
 
+def test_a_box_just_before_the_next_wall_is_no_far_wall():
+    """A box 1.2 m wide and 0.35 m high 0.6 m before the far end wall: the floor ends at its foot
+    in many columns, enough for a far wall of its own, but the face test takes that for
+    furniture and the end wall lies just behind it: no wall there (``furniture_before_m``), and
+    the box's pixels show the end wall."""
+    frame, truth = _stepped_end(step_x_m=5.0, box_m=(-0.6, 0.6, 7.4, 7.7, 0.35))
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    far = [wall.position_m for wall in parse.walls.walls if wall.far]
+    assert far == [pytest.approx(END_WALL_M, rel=0.04)]
+    end = _far_wall_at(parse, parse.layout_labels, truth == 14)
+    assert end is not None and end.position_m == pytest.approx(END_WALL_M, rel=0.04)
+
+    kept = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, furniture_before_m=0.0))
+    before = parse_frame(frame, kept, SensorConfig())
+    box_walls = [w for w in before.walls.walls if w.far and w.position_m == pytest.approx(7.4, abs=0.15)]
+    assert len(box_walls) == 1  # without the rule the box is a far wall hypothesis
+
+
+
 def _tiled_corridor(wall_rgb=(198, 198, 194), tile_m=0.4, grout_m=0.03, seed=3):
     """:func:`_corridor` with a floor of pale tiles (grey grout lines every ``tile_m``) and an end
     wall of ``wall_rgb`` -- as pale as the tiles, so the far floor's colour model takes it for

@@ -210,6 +210,10 @@ class WallsConfig:
     """... or up to this wide and this far before the wall behind when its mean colour differs
     from that wall's by ``protrusion_flush_colour`` at least (a partition; a jog is painted like
     its wall; ours, the bounds above = off), m."""
+    protrusion_sliver_m: float = 0.2
+    """... its extent along the wall taken without a stretch narrower than this at either end lying
+    more than ``split_gap_m`` off the rest: a door's reveal on the line of a cabinet's front, fitted
+    in one plane with it (ours; 0 = every stretch), m."""
     protrusion_depth_m: tuple[float, float] = (0.1, 1.0)
     """... when the wall behind it is this far behind it, m."""
     protrusion_gap_m: float = 0.1

@@ -554,7 +554,7 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
     for near in walls:
         if not near.segments_m:
             continue
-        n0, n1 = near.segments_m[0][0], near.segments_m[-1][1]
+        n0, n1 = _body_extent(near.segments_m, config)
         # Wider, or farther before the wall behind, it is furniture only coloured unlike that wall.
         unlike_width, unlike_depth = config.protrusion_unlike_m
         wide = 0 < width_hi < n1 - n0 <= unlike_width
@@ -618,6 +618,22 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
                     found.add(side.wall_id)
             break
     return found
+
+
+def _body_extent(segments_m: tuple[tuple[float, float], ...], config: WallsConfig) -> tuple[float, float]:
+    """The extent of a plane's seen stretches along its wall, without a sliver at either end --
+    a stretch narrower than ``protrusion_sliver_m`` lying more than ``split_gap_m`` off the
+    rest (a door's reveal on a cabinet front's line, fitted with it; ours), m."""
+    sliver = config.protrusion_sliver_m
+    segments = list(segments_m)
+    while len(segments) > 1 and sliver > 0:
+        if segments[0][1] - segments[0][0] < sliver and segments[1][0] - segments[0][1] > config.split_gap_m:
+            segments.pop(0)
+        elif segments[-1][1] - segments[-1][0] < sliver and segments[-1][0] - segments[-2][1] > config.split_gap_m:
+            segments.pop()
+        else:
+            break
+    return segments[0][0], segments[-1][1]
 
 
 def _colour_apart(near: Wall, back: Wall, colours: dict[int, np.ndarray] | None) -> float | None:

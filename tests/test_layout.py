@@ -435,6 +435,24 @@ def test_furniture_in_front_of_a_wall_seen_beyond_both_its_ends_is_not_a_wall():
     assert protrusions(_cabinet_scene(0.6), WallsConfig(protrusion_width_m=(0.0, 0.0))) == set()
 
 
+def test_a_sliver_fitted_with_a_cabinet_front_does_not_widen_it():
+    """A door's reveal 0.15 m wide, 0.4 m along the line from a cabinet's front, fitted in one plane
+    with it: the cabinet is still furniture; a stretch wider than ``protrusion_sliver_m``, or the
+    rule off, makes the plane 1.15 m wide, too wide for furniture."""
+    import dataclasses
+
+    from frame_parser.config import WallsConfig
+    from frame_parser.walls import protrusions
+
+    config = WallsConfig()
+    face, wall, side, corner = _cabinet_scene(0.6)
+    slivered = [dataclasses.replace(face, segments_m=((0.2, 0.8), (1.2, 1.35))), wall, side, corner]
+    assert protrusions(slivered, config) == {0, 2}
+    assert protrusions(slivered, dataclasses.replace(config, protrusion_sliver_m=0.0)) == set()
+    wider = [dataclasses.replace(face, segments_m=((0.2, 0.8), (1.2, 1.45))), wall, side, corner]
+    assert protrusions(wider, config) == set()
+
+
 def test_the_wall_behind_furniture_counts_all_its_pieces():
     import dataclasses
 

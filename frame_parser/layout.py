@@ -186,7 +186,7 @@ def behind_furniture(penalty: np.ndarray, t: np.ndarray, observed_disparity: np.
                      walls: WallSet, config: LayoutConfig) -> None:
     """Lower, in place, what a furniture face's pixels count against the walls that may stand behind it (ours).
 
-    The furniture rule (:func:`frame_parser.walls.protrusions`) saw a wall beyond both ends of
+    The furniture rule (:func:`frame_parser.furniture.protrusions`) saw a wall beyond both ends of
     each face it dropped: over the face's pixels that wall counts ``furniture_back_weight``
     against it, and any other wall behind the face and no farther along the ray than it (by
     ``furniture_reach_rel``) ``furniture_corner_weight``, where both would count

@@ -420,7 +420,7 @@ def _cabinet_scene(width_m: float, back_segments=((-2.0, 0.1), (1.0, 2.5)), top_
 
 def test_furniture_in_front_of_a_wall_seen_beyond_both_its_ends_is_not_a_wall():
     from frame_parser.config import WallsConfig
-    from frame_parser.walls import protrusions
+    from frame_parser.furniture import protrusions
 
     config = WallsConfig()
     assert protrusions(_cabinet_scene(0.6), config) == {0, 2}  # the face and its side face
@@ -442,7 +442,7 @@ def test_a_sliver_fitted_with_a_cabinet_front_does_not_widen_it():
     import dataclasses
 
     from frame_parser.config import WallsConfig
-    from frame_parser.walls import protrusions
+    from frame_parser.furniture import protrusions
 
     config = WallsConfig()
     face, wall, side, corner = _cabinet_scene(0.6)
@@ -457,7 +457,7 @@ def test_the_wall_behind_furniture_counts_all_its_pieces():
     import dataclasses
 
     from frame_parser.config import WallsConfig
-    from frame_parser.walls import protrusions
+    from frame_parser.furniture import protrusions
 
     # The wall behind the cabinet split into two pieces along it (split_gap_m: one beyond each
     # end of the cabinet, its planes 0.9 m apart), its right piece a wall of its own (index 4).
@@ -473,7 +473,7 @@ def test_the_wall_behind_furniture_counts_all_its_pieces():
 
 def test_the_furniture_rule_names_the_wall_it_saw_behind_each_face():
     from frame_parser.config import WallsConfig
-    from frame_parser.walls import protrusions
+    from frame_parser.furniture import protrusions
 
     behind: dict[int, int] = {}
     assert protrusions(_cabinet_scene(0.6), WallsConfig(), behind=behind) == {0, 2}
@@ -488,7 +488,8 @@ def _furniture_before_a_doorway():
     shows the floor up to the far wall y = 4.0; a wall x = 0.1 seen from y = 0.2 to 0.6 only (meeting
     neither the face's line nor the wall behind); camera at the origin looking along +y. Returns the
     walls and rays through the face."""
-    from frame_parser.walls import Furniture, Wall, WallSet
+    from frame_parser.furniture import Furniture
+    from frame_parser.walls import Wall, WallSet
 
     back = Wall(0, 1, 1.5, ((-2.0, -0.6),), False, (), (0.0, 2.4), 5000)
     far = Wall(1, 1, 4.0, ((-0.6, 0.6),), False, (), (0.0, 2.4), 5000)
@@ -537,7 +538,8 @@ def test_a_furniture_face_counts_for_the_wall_behind_it_and_a_corner_it_hides_no
 def test_a_room_corner_hidden_behind_furniture_is_where_the_nearer_wall_takes_over():
     from frame_parser.config import LayoutConfig
     from frame_parser.layout import behind_furniture, wall_depths
-    from frame_parser.walls import Furniture, Wall, WallSet
+    from frame_parser.furniture import Furniture
+    from frame_parser.walls import Wall, WallSet
 
     # A cabinet face y = 1.0 from x = 0.2 to 0.6 before the wall y = 1.5; the room's side wall x = 0.7
     # seen up to y = 1.0, where the face hides it, so their corner (0.7, 1.5) lies behind the face.
@@ -611,7 +613,7 @@ def test_tall_furniture_cut_by_the_image_border_needs_the_wall_behind_on_one_sid
     import dataclasses
 
     from frame_parser.config import WallsConfig
-    from frame_parser.walls import protrusions
+    from frame_parser.furniture import protrusions
 
     config = WallsConfig()
     one_side = _cabinet_scene(0.6, back_segments=((-2.0, 0.1),))  # the wall behind shows left of it only
@@ -643,7 +645,8 @@ def test_tall_furniture_whose_side_face_the_image_border_cuts_is_furniture():
     import dataclasses
 
     from frame_parser.config import WallsConfig
-    from frame_parser.walls import Wall, protrusions
+    from frame_parser.furniture import protrusions
+    from frame_parser.walls import Wall
 
     config = WallsConfig()
     one_side = _cabinet_scene(0.6, back_segments=((-2.0, 0.1),))  # the wall behind shows left of it only
@@ -707,7 +710,8 @@ def test_a_board_is_seen_over_where_the_readings_above_it_lie_behind_however_spa
 
 def test_a_face_under_a_lintel_is_a_doorway_side_not_furniture():
     from frame_parser.config import WallsConfig
-    from frame_parser.walls import lintel_fraction, protrusions
+    from frame_parser.furniture import protrusions
+    from frame_parser.walls import lintel_fraction
 
     config = WallsConfig()
 
@@ -729,7 +733,8 @@ def test_tall_furniture_in_a_corner_it_does_not_touch_is_furniture():
     import dataclasses
 
     from frame_parser.config import WallsConfig
-    from frame_parser.walls import Wall, protrusions
+    from frame_parser.furniture import protrusions
+    from frame_parser.walls import Wall
 
     config = WallsConfig()
     # The cabinet face y = 2.5 from x = 0.2 to 0.8; the wall behind (y = 3) shows left of it only;
@@ -763,7 +768,8 @@ def test_a_cabinet_pushed_into_a_corner_is_furniture_and_a_deep_jog_a_wall():
     import dataclasses
 
     from frame_parser.config import WallsConfig
-    from frame_parser.walls import Wall, protrusions
+    from frame_parser.furniture import protrusions
+    from frame_parser.walls import Wall
 
     config = WallsConfig()
     # The cabinet face y = 2.5 from x = 0.2 to 0.8, 0.5 m deep; the wall behind (y = 3) shows left
@@ -788,7 +794,7 @@ def test_a_side_face_seen_to_its_bins_edges_goes_with_its_cabinet():
     import dataclasses
 
     from frame_parser.config import WallsConfig
-    from frame_parser.walls import protrusions
+    from frame_parser.furniture import protrusions
 
     config = WallsConfig()
     cabinet = _cabinet_scene(0.6)
@@ -919,7 +925,8 @@ def test_a_partition_wider_and_farther_before_its_wall_is_furniture_when_coloure
     import dataclasses
 
     from frame_parser.config import WallsConfig
-    from frame_parser.walls import Wall, protrusions
+    from frame_parser.furniture import protrusions
+    from frame_parser.walls import Wall
 
     config = WallsConfig()
     # A free-standing partition y = 2.0 from x = -0.7 to 0.7 (1.4 m wide), the wall behind y = 3.2

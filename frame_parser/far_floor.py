@@ -233,8 +233,7 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
                 gone = np.isin(point_wall, len(walls.walls) + np.flatnonzero(dropped))
                 face[face_rows[:, gone], np.broadcast_to(columns, face_rows.shape)[:, gone]] = False
                 point_wall[gone] = -1
-                far, point_wall = _kept(far, point_wall, ~dropped, list(walls.walls) + [
-                    Wall(-1, a, pos, seg, True, (), (0.0, 0.0), 0) for a, pos, seg in far], len(walls.walls))
+                far, point_wall = _kept(far, point_wall, ~dropped, None, len(walls.walls))
     added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0, far=True)
              for k, (axis, position, segments) in enumerate(far)]
     out_walls = WallSet(walls.walls + tuple(added), walls.labels, walls.furniture) if added else walls
@@ -615,18 +614,19 @@ def _corner_lines(points_m: np.ndarray, assigned: np.ndarray,
 
 
 def _kept(out: list[tuple[int, float, tuple[tuple[float, float], ...]]], assigned: np.ndarray, keep: np.ndarray,
-          lines: list[Wall], n_walls: int
+          lines: list[Wall] | None, n_walls: int
           ) -> tuple[list[tuple[int, float, tuple[tuple[float, float], ...]]], np.ndarray]:
     """The far walls ``out`` that ``keep`` (bool per wall) keeps, and ``assigned`` renumbered to
     match (a dropped wall's points must already lie on none); ``lines`` (the observed walls then
-    the far ones) is cut to match, in place."""
+    the far ones), where given, is cut to match, in place."""
     if keep.all():
         return out, assigned
     index = np.full(len(out), -1, np.int64)
     index[keep] = n_walls + np.arange(keep.sum())
     far = assigned >= n_walls
     assigned[far] = index[assigned[far] - n_walls]
-    lines[n_walls:] = [line for line, kept in zip(lines[n_walls:], keep) if kept]
+    if lines is not None:
+        lines[n_walls:] = [line for line, kept in zip(lines[n_walls:], keep) if kept]
     return [line for line, kept in zip(out, keep) if kept], assigned
 
 

@@ -145,9 +145,15 @@ class ManhattanConfig:
     narrow_align_deg: float = 20.0
     """A vertical plane this near a wall axis is on it when its points lie within
     ``narrow_residual_m`` of the axis-aligned plane (a door's reveal seen at a slant, its fitted
-    normal poorly fixed across the strip; ours; at most ``align_deg`` = off), degrees ..."""
+    normal poorly fixed across the strip; ours; at most ``align_deg`` = off, this and the next),
+    degrees ..."""
     narrow_residual_m: float = 0.03
     """... in 90 % of its points, m."""
+    narrow_noise_deg: float = 45.0
+    """... and farther off, up to this (45: any vertical plane), when its points also lie no
+    farther from the axis-aligned plane than from its own fitted one: its tilt is noise (a reveal
+    fitted 20-37 degrees off), not shape (a curtain's fold; ours; at most ``narrow_align_deg`` =
+    off), degrees."""
     rotation_score: str = "support"
     """'count' (the paper: how many planes align with the rotation's axes; their pixels break ties) or
     'support' (ours: how many pixels those planes hold; the count breaks ties). A curtain's folds are
@@ -569,7 +575,8 @@ class LayoutConfig:
     pixel_band_sigmas: float = 4.0
     """A pixel agrees with a wall when its disparity is within this many noise sigmas, ..."""
     pixel_normal_deg: float = 25.0
-    """... and, if it lies on a fitted plane, that plane's normal is within this of the wall's, degrees."""
+    """... and, if it lies on a fitted plane, that plane's normal is within this of the wall's, degrees
+    (a plane the Manhattan stage put on a wall axis agrees with that axis's walls facing its way)."""
     pixel_stride: int = 2
     """Cost evaluation uses every n-th pixel in both directions (speed)."""
     furniture_back_weight: float = 0.0

@@ -34,7 +34,7 @@ import numpy as np
 from frame_parser.config import LayoutConfig, SensorConfig
 from frame_parser.frame import CameraIntrinsics
 from frame_parser.intervals import Intervals, pixel_rays, ray_angles
-from frame_parser.manhattan import ManhattanFrame
+from frame_parser.manhattan import AXIS_X, AXIS_Y, ManhattanFrame
 from frame_parser.planes import PlaneSet
 from frame_parser.walls import WallSet
 
@@ -108,7 +108,9 @@ def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, plane_labels: n
         t = wall_depths(rays_m, walls)  # (n_w, ...)
     valid = depth_m > 0
     observed = np.where(valid, 1.0 / np.where(valid, depth_m, 1.0), np.inf)  # no depth: agrees with nothing
-    # Orientation: a pixel on a fitted plane agrees only with walls of that plane's orientation.
+    # Orientation: a pixel on a fitted plane agrees only with walls of that plane's orientation --
+    # the wall axis the Manhattan stage put it on, where it did (a narrow strip's fitted normal
+    # may lie far off it: ``ManhattanConfig.narrow_align_deg``), else its normal's.
     cos_limit = np.cos(np.radians(config.pixel_normal_deg))
     agrees = None
     if planes.planes:
@@ -116,6 +118,12 @@ def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, plane_labels: n
         wall_normals_m = np.array([wall.normal_m for wall in walls.walls])
         agrees = np.vstack([(plane_normals_m @ wall_normals_m.T > cos_limit),
                             np.ones((1, len(walls.walls)), bool)])  # (P + 1, n_w); row -1: no plane
+        if len(frame.plane_axis) == len(planes.planes):
+            wall_axes = np.array([wall.axis for wall in walls.walls])
+            for k in np.flatnonzero(np.isin(frame.plane_axis, (AXIS_X, AXIS_Y))):
+                axis = int(frame.plane_axis[k])
+                same_side = np.sign(plane_normals_m[k, axis]) == np.sign(wall_normals_m[:, axis])
+                agrees[k] = (wall_axes == axis) & same_side
     if agrees is None:
         agrees = np.ones((1, len(walls.walls)), bool)
     agrees[:, [wall.far for wall in walls.walls]] = False  # nothing read lies on a far wall (ours)

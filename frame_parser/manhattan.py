@@ -146,8 +146,8 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
     axis = np.argmax(np.abs(along), axis=1)
     plane_axis = np.where(np.max(np.abs(along), axis=1) > cos_align, axis, AXIS_NONE).astype(np.int8)
     if config.narrow_align_deg > config.align_deg:
-        plane_axis = _narrow_walls(plane_axis, along, rotation, points_image_c, sampled_depth, sampled_labels,
-                                   sin_wall, config)
+        plane_axis = _narrow_walls(plane_axis, along, np.array([p.offset_m for p in planes.planes]), rotation,
+                                   points_image_c, sampled_depth, sampled_labels, sin_wall, config)
 
     ceiling, ceiling_height = -1, None
     for k in np.argsort(-sizes):
@@ -162,30 +162,39 @@ def find_manhattan_frame(depth_m: np.ndarray, intrinsics: CameraIntrinsics, plan
                           candidates, backdrop)
 
 
-def _narrow_walls(plane_axis: np.ndarray, along: np.ndarray, rotation: np.ndarray, points_image_c: np.ndarray,
-                  depth_m: np.ndarray, labels: np.ndarray, sin_wall: float, config: ManhattanConfig) -> np.ndarray:
-    """``plane_axis`` with narrow vertical planes a little off an axis given that axis (ours).
+def _narrow_walls(plane_axis: np.ndarray, along: np.ndarray, offsets_m: np.ndarray, rotation: np.ndarray,
+                  points_image_c: np.ndarray, depth_m: np.ndarray, labels: np.ndarray, sin_wall: float,
+                  config: ManhattanConfig) -> np.ndarray:
+    """``plane_axis`` with narrow vertical planes off an axis given that axis (ours).
 
     A door's reveal seen at a slant is a strip a few centimetres across in the image; its
-    fitted normal is poorly fixed across the strip and lands 9-20 degrees off the wall axis it
+    fitted normal is poorly fixed across the strip and lands 9-37 degrees off the wall axis it
     lies on, beyond ``align_deg``. A vertical plane (within ``sin_wall`` of horizontal, its sine)
     within ``narrow_align_deg`` of a wall axis whose points (``points_image_c`` every 2nd pixel,
     with ``depth_m`` and ``labels`` sampled alike) lie within ``narrow_residual_m`` of the
     axis-aligned plane through their median, in 90 % of them, is on that axis. A door's leaf
-    turned as far is wider: its points stray farther."""
+    turned as far is wider: its points stray farther. Farther off, up to ``narrow_noise_deg``,
+    its points must also lie no farther from the axis-aligned plane than from its own fitted
+    plane (``along`` (P, 3) the normals in the Manhattan frame, ``offsets_m`` (P,) their
+    offsets), in 90 % of them: its fitted tilt is noise, not shape -- a curtain's fold or a
+    chair's side is as narrow, and its own plane fits it closer."""
     out = plane_axis.copy()
     cos_narrow = np.cos(np.radians(config.narrow_align_deg))
+    cos_noise = min(cos_narrow, np.cos(np.radians(config.narrow_noise_deg)))
     for k in np.flatnonzero(plane_axis == AXIS_NONE):
         horizontal = np.abs(along[k, :2])
         a = int(np.argmax(horizontal))
-        if abs(along[k, 2]) >= sin_wall or horizontal[a] < cos_narrow:
+        if abs(along[k, 2]) >= sin_wall or horizontal[a] < cos_noise:
             continue
         points_m = _points_where(points_image_c, depth_m, labels, int(k)) @ rotation
         if len(points_m) < 10:
             continue
-        residual = np.abs(points_m[:, a] - np.median(points_m[:, a]))
-        if np.percentile(residual, 90) <= config.narrow_residual_m:
-            out[k] = a
+        on_axis = np.percentile(np.abs(points_m[:, a] - np.median(points_m[:, a])), 90)
+        if on_axis > config.narrow_residual_m:
+            continue
+        if horizontal[a] < cos_narrow and on_axis > np.percentile(np.abs(points_m @ along[k] - offsets_m[k]), 90):
+            continue
+        out[k] = a
     return out
 
 

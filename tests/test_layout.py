@@ -1104,3 +1104,28 @@ def test_a_reveal_ends_an_interval_and_its_end_is_a_seen_end():
     # Junctions before intervals 1 (the reveal's depth ends) and 2 (its corner with the wall).
     assert ends[:, 1].tolist() == [False, True, True]
     assert ends[:, 0].tolist() == [False, False, True] and not ends[:, 2].any()
+
+
+def test_a_pixel_on_a_plane_put_on_a_wall_axis_agrees_with_that_axis_however_its_normal_was_fitted():
+    from frame_parser.config import LayoutConfig
+    from frame_parser.layout import best_wall_per_pixel
+    from frame_parser.manhattan import AXIS_NONE, AXIS_X, ManhattanFrame
+    from frame_parser.planes import Plane, PlaneSet
+    from frame_parser.walls import Wall, WallSet
+
+    # Manhattan = camera axes. One pixel's ray meets the wall x = 2 and the wall y = 1 both at
+    # depth 2, where it reads; it lies on a narrow plane whose fitted normal is 35 degrees off x.
+    t = np.radians(35.0)
+    plane = Plane(np.array([-np.cos(t), -np.sin(t), 0.0]), -2.0, np.zeros(3), 200, 0.004)
+    planes = PlaneSet((plane,), np.zeros((1, 1), np.int32), np.zeros((1, 1), np.int32), np.zeros(1, np.int32), 0.01)
+    walls = WallSet((Wall(0, 0, 2.0, ((0.0, 1.0),), False, (), (0.0, 2.5), 100),
+                     Wall(1, 1, 1.0, ((1.0, 3.0),), False, (), (0.0, 2.5), 100)), np.zeros((1, 1), np.int32))
+
+    def best(plane_axis: int) -> int:
+        frame = ManhattanFrame(True, "", -1, np.array([0.0, 0.0, 1.0]), np.eye(3), 1.2, -1, None,
+                               np.array([plane_axis], np.int8), (), np.zeros(4))
+        return int(best_wall_per_pixel(np.array([2.0]), np.array([[1.0, 0.5, 1.0]]), np.array([0]), planes, frame,
+                                       walls, LayoutConfig(), 0.01)[0])
+
+    assert best(AXIS_NONE) == -1  # by its fitted normal it agrees with neither wall
+    assert best(AXIS_X) == 0  # put on x by the Manhattan stage, it is the wall x = 2's

@@ -56,14 +56,15 @@ def test_the_rotation_with_the_most_pixels_wins_over_the_one_with_the_most_plane
     assert abs(by_count.camera_from_manhattan[:, 0] @ np.array([0.0, 0.0, -1.0])) < 0.95  # the folds' rotation
 
 
-def test_a_narrow_strip_a_little_off_a_wall_axis_is_on_it_and_a_door_leaf_turned_as_far_is_not():
+def test_a_narrow_strip_off_a_wall_axis_is_on_it_and_a_door_leaf_or_a_curtain_fold_is_not():
     from frame_parser.manhattan import AXIS_NONE, _narrow_walls
 
     # Manhattan = camera axes here. Plane 0: a door's reveal, its points within 1 cm of x = 2 over
     # 0.12 m, its fitted normal 14 degrees off x. Plane 1: a door's leaf turned 14 degrees, its
-    # points along it over 0.8 m. Plane 2: a strip 30 degrees off.
-    h, w = 8, 30
-    labels = np.repeat(np.array([0] * 10 + [1] * 10 + [2] * 10)[None, :], h, axis=0)
+    # points along it over 0.8 m. Plane 2: a reveal's strip fitted 30 degrees off, its points on
+    # x = 3. Plane 3: a curtain's fold, truly 30 degrees off, 0.1 m across, its plane fitting it.
+    h, w = 8, 40
+    labels = np.repeat(np.array([0] * 10 + [1] * 10 + [2] * 10 + [3] * 10)[None, :], h, axis=0)
     rng = np.random.default_rng(0)
     points = np.zeros((h, w, 3))
     along = np.linspace(0.0, 1.0, 10)
@@ -72,19 +73,24 @@ def test_a_narrow_strip_a_little_off_a_wall_axis_is_on_it_and_a_door_leaf_turned
     t = np.radians(14.0)
     points[:, 10:20, 0] = 2.0 + 0.8 * along * np.sin(t)
     points[:, 10:20, 1] = 0.8 * along * np.cos(t)
-    points[:, 20:, 0] = 3.0 + 0.005 * rng.uniform(-1, 1, (h, 10))
-    points[:, 20:, 1] = 0.1 * along
+    points[:, 20:30, 0] = 3.0 + 0.005 * rng.uniform(-1, 1, (h, 10))
+    points[:, 20:30, 1] = 0.1 * along
+    t = np.radians(30.0)
+    points[:, 30:, 0] = 2.5 + 0.1 * along * np.sin(t) + 0.002 * rng.uniform(-1, 1, (h, 10))
+    points[:, 30:, 1] = 0.1 * along * np.cos(t)
     points[..., 2] = np.linspace(-1.0, 1.0, h)[:, None]
     depth = np.ones((h, w))
-    normal = lambda deg: np.array([np.cos(np.radians(deg)), np.sin(np.radians(deg)), 0.0])  # noqa: E731
-    along_axes = np.stack([normal(14.0), normal(14.0), normal(30.0)])
-    plane_axis = np.full(3, AXIS_NONE, np.int8)
-    config = ManhattanConfig(narrow_align_deg=20.0)
-    out = _narrow_walls(plane_axis, along_axes, np.eye(3), points, depth, labels, np.sin(np.radians(10.0)), config)
-    assert out.tolist() == [0, AXIS_NONE, AXIS_NONE]
-    wide = _narrow_walls(plane_axis, along_axes, np.eye(3), points, depth, labels, np.sin(np.radians(10.0)),
-                         ManhattanConfig(narrow_align_deg=35.0))
-    assert wide.tolist() == [0, AXIS_NONE, 0]  # within 35 degrees the 30-degree strip is on x too
-    off = _narrow_walls(plane_axis, along_axes, np.eye(3), points, depth, labels, np.sin(np.radians(10.0)),
-                        ManhattanConfig(narrow_align_deg=8.0))
-    assert off.tolist() == [AXIS_NONE] * 3  # no plane left off the axes lies within 8 degrees of one
+    normal = lambda deg: np.array([np.cos(np.radians(deg)), -np.sin(np.radians(deg)), 0.0])  # noqa: E731
+    along_axes = np.stack([normal(14.0), normal(14.0), normal(30.0), normal(30.0)])
+    offsets = np.array([np.median(points[:, 10 * k:10 * (k + 1)] @ along_axes[k]) for k in range(4)])
+    plane_axis = np.full(4, AXIS_NONE, np.int8)
+    sin_wall = np.sin(np.radians(10.0))
+
+    def narrow(**settings):
+        return _narrow_walls(plane_axis, along_axes, offsets, np.eye(3), points, depth, labels, sin_wall,
+                             ManhattanConfig(**settings)).tolist()
+
+    assert narrow() == [0, AXIS_NONE, 0, AXIS_NONE]  # the defaults: 20 degrees, then 45 where the tilt is noise
+    assert narrow(narrow_noise_deg=20.0) == [0, AXIS_NONE, AXIS_NONE, AXIS_NONE]  # within 20 degrees only
+    assert narrow(narrow_align_deg=35.0, narrow_noise_deg=35.0) == [0, AXIS_NONE, 0, 0]  # by its points: the fold too
+    assert narrow(narrow_align_deg=8.0, narrow_noise_deg=8.0) == [AXIS_NONE] * 4  # none lies within 8 degrees

@@ -150,10 +150,10 @@ class ManhattanConfig:
     narrow_residual_m: float = 0.03
     """... in 90 % of its points, m."""
     narrow_noise_deg: float = 45.0
-    """... and farther off, up to this (45: any vertical plane), when its points also lie no
-    farther from the axis-aligned plane than from its own fitted one: its tilt is noise (a reveal
-    fitted 20-37 degrees off), not shape (a curtain's fold; ours; at most ``narrow_align_deg`` =
-    off), degrees."""
+    """... and farther off, up to this (45: any vertical plane), when its points lie no farther
+    from the axis-aligned plane than from its own fitted one instead (90th percentiles): its tilt
+    is noise (a reveal fitted 20-37 degrees off), not shape (a curtain's fold; ours; at most
+    ``narrow_align_deg`` = off), degrees."""
     rotation_score: str = "support"
     """'count' (the paper: how many planes align with the rotation's axes; their pixels break ties) or
     'support' (ours: how many pixels those planes hold; the count breaks ties). A curtain's folds are

@@ -174,10 +174,10 @@ def _narrow_walls(plane_axis: np.ndarray, along: np.ndarray, offsets_m: np.ndarr
     with ``depth_m`` and ``labels`` sampled alike) lie within ``narrow_residual_m`` of the
     axis-aligned plane through their median, in 90 % of them, is on that axis. A door's leaf
     turned as far is wider: its points stray farther. Farther off, up to ``narrow_noise_deg``,
-    its points must also lie no farther from the axis-aligned plane than from its own fitted
-    plane (``along`` (P, 3) the normals in the Manhattan frame, ``offsets_m`` (P,) their
-    offsets), in 90 % of them: its fitted tilt is noise, not shape -- a curtain's fold or a
-    chair's side is as narrow, and its own plane fits it closer."""
+    its points must lie no farther from the axis-aligned plane than from its own fitted plane
+    instead (``along`` (P, 3) the normals in the Manhattan frame, ``offsets_m`` (P,) their
+    offsets; 90th percentiles): its fitted tilt is noise, not shape -- a curtain's fold is as
+    narrow, and its own plane fits it closer; so does a door's leaf."""
     out = plane_axis.copy()
     cos_narrow = np.cos(np.radians(config.narrow_align_deg))
     cos_noise = min(cos_narrow, np.cos(np.radians(config.narrow_noise_deg)))
@@ -190,10 +190,11 @@ def _narrow_walls(plane_axis: np.ndarray, along: np.ndarray, offsets_m: np.ndarr
         if len(points_m) < 10:
             continue
         on_axis = np.percentile(np.abs(points_m[:, a] - np.median(points_m[:, a])), 90)
-        if on_axis > config.narrow_residual_m:
-            continue
-        if horizontal[a] < cos_narrow and on_axis > np.percentile(np.abs(points_m @ along[k] - offsets_m[k]), 90):
-            continue
+        if horizontal[a] >= cos_narrow:
+            if on_axis > config.narrow_residual_m:
+                continue
+        elif on_axis > np.percentile(np.abs(points_m @ along[k] - offsets_m[k]), 90):
+            continue  # its own plane fits it closer: its tilt is its shape
         out[k] = a
     return out
 

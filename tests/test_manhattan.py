@@ -63,8 +63,9 @@ def test_a_narrow_strip_off_a_wall_axis_is_on_it_and_a_door_leaf_or_a_curtain_fo
     # 0.12 m, its fitted normal 14 degrees off x. Plane 1: a door's leaf turned 14 degrees, its
     # points along it over 0.8 m. Plane 2: a reveal's strip fitted 30 degrees off, its points on
     # x = 3. Plane 3: a curtain's fold, truly 30 degrees off, 0.1 m across, its plane fitting it.
-    h, w = 8, 40
-    labels = np.repeat(np.array([0] * 10 + [1] * 10 + [2] * 10 + [3] * 10)[None, :], h, axis=0)
+    # Plane 4: a noisy reveal fitted 30 degrees off, its points within 5 cm of x = 4 over 0.3 m.
+    h, w = 8, 50
+    labels = np.repeat(np.repeat(np.arange(5), 10)[None, :], h, axis=0)
     rng = np.random.default_rng(0)
     points = np.zeros((h, w, 3))
     along = np.linspace(0.0, 1.0, 10)
@@ -76,21 +77,25 @@ def test_a_narrow_strip_off_a_wall_axis_is_on_it_and_a_door_leaf_or_a_curtain_fo
     points[:, 20:30, 0] = 3.0 + 0.005 * rng.uniform(-1, 1, (h, 10))
     points[:, 20:30, 1] = 0.1 * along
     t = np.radians(30.0)
-    points[:, 30:, 0] = 2.5 + 0.1 * along * np.sin(t) + 0.002 * rng.uniform(-1, 1, (h, 10))
-    points[:, 30:, 1] = 0.1 * along * np.cos(t)
+    points[:, 30:40, 0] = 2.5 + 0.1 * along * np.sin(t) + 0.002 * rng.uniform(-1, 1, (h, 10))
+    points[:, 30:40, 1] = 0.1 * along * np.cos(t)
+    points[:, 40:, 0] = 4.0 + 0.05 * rng.uniform(-1, 1, (h, 10))
+    points[:, 40:, 1] = 0.3 * along
     points[..., 2] = np.linspace(-1.0, 1.0, h)[:, None]
     depth = np.ones((h, w))
     normal = lambda deg: np.array([np.cos(np.radians(deg)), -np.sin(np.radians(deg)), 0.0])  # noqa: E731
-    along_axes = np.stack([normal(14.0), normal(14.0), normal(30.0), normal(30.0)])
-    offsets = np.array([np.median(points[:, 10 * k:10 * (k + 1)] @ along_axes[k]) for k in range(4)])
-    plane_axis = np.full(4, AXIS_NONE, np.int8)
+    along_axes = np.stack([normal(14.0), normal(14.0), normal(30.0), normal(30.0), normal(30.0)])
+    offsets = np.array([np.median(points[:, 10 * k:10 * (k + 1)] @ along_axes[k]) for k in range(5)])
+    plane_axis = np.full(5, AXIS_NONE, np.int8)
     sin_wall = np.sin(np.radians(10.0))
 
     def narrow(**settings):
         return _narrow_walls(plane_axis, along_axes, offsets, np.eye(3), points, depth, labels, sin_wall,
                              ManhattanConfig(**settings)).tolist()
 
-    assert narrow() == [0, AXIS_NONE, 0, AXIS_NONE]  # the defaults: 20 degrees, then 45 where the tilt is noise
-    assert narrow(narrow_noise_deg=20.0) == [0, AXIS_NONE, AXIS_NONE, AXIS_NONE]  # within 20 degrees only
-    assert narrow(narrow_align_deg=35.0, narrow_noise_deg=35.0) == [0, AXIS_NONE, 0, 0]  # by its points: the fold too
-    assert narrow(narrow_align_deg=8.0, narrow_noise_deg=8.0) == [AXIS_NONE] * 4  # none lies within 8 degrees
+    none = AXIS_NONE
+    assert narrow() == [0, none, 0, none, 0]  # the defaults: 3 cm within 20 degrees, the closer fit up to 45
+    assert narrow(narrow_noise_deg=20.0) == [0, none, none, none, none]  # within 20 degrees only
+    # the 3 cm test alone up to 35 degrees takes the fold and drops the noisy reveal
+    assert narrow(narrow_align_deg=35.0, narrow_noise_deg=35.0) == [0, none, 0, 0, none]
+    assert narrow(narrow_align_deg=8.0, narrow_noise_deg=8.0) == [none] * 5  # none lies within 8 degrees

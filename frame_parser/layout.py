@@ -110,7 +110,7 @@ def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, plane_labels: n
     observed = np.where(valid, 1.0 / np.where(valid, depth_m, 1.0), np.inf)  # no depth: agrees with nothing
     # Orientation: a pixel on a fitted plane agrees only with walls of that plane's orientation --
     # the wall axis the Manhattan stage put it on, where it did (a narrow strip's fitted normal
-    # may lie far off it: ``ManhattanConfig.narrow_align_deg``), else its normal's.
+    # may lie far off it: ``ManhattanConfig.narrow_align_deg``, ``narrow_noise_deg``), else its normal's.
     cos_limit = np.cos(np.radians(config.pixel_normal_deg))
     agrees = None
     if planes.planes:
@@ -119,11 +119,10 @@ def best_wall_per_pixel(depth_m: np.ndarray, rays_m: np.ndarray, plane_labels: n
         agrees = np.vstack([(plane_normals_m @ wall_normals_m.T > cos_limit),
                             np.ones((1, len(walls.walls)), bool)])  # (P + 1, n_w); row -1: no plane
         if len(frame.plane_axis) == len(planes.planes):
-            wall_axes = np.array([wall.axis for wall in walls.walls])
-            for k in np.flatnonzero(np.isin(frame.plane_axis, (AXIS_X, AXIS_Y))):
-                axis = int(frame.plane_axis[k])
-                same_side = np.sign(plane_normals_m[k, axis]) == np.sign(wall_normals_m[:, axis])
-                agrees[k] = (wall_axes == axis) & same_side
+            on_axis = np.flatnonzero(np.isin(frame.plane_axis, (AXIS_X, AXIS_Y)))
+            axes = frame.plane_axis[on_axis].astype(np.int64)
+            same_side = np.sign(plane_normals_m[on_axis, axes])[:, None] == np.sign(wall_normals_m[:, axes].T)
+            agrees[on_axis] = (np.array([wall.axis for wall in walls.walls])[None, :] == axes[:, None]) & same_side
     if agrees is None:
         agrees = np.ones((1, len(walls.walls)), bool)
     agrees[:, [wall.far for wall in walls.walls]] = False  # nothing read lies on a far wall (ours)

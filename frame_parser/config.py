@@ -388,6 +388,9 @@ class FarFloorConfig:
     """Where the floor is read to the range's end and its run stops there, it goes on in its own
     colour: a model from this many rows of floor readings from its topmost one down, per stretch
     of such columns (ours; 0 = off)."""
+    local_floor_run_px: int = 6
+    """... and its run stops there: it is shorter than this, rows (a tile of another shade or a
+    grout line right past the last reading ends a run over a floor the model barely knows)."""
     through_openings: bool = True
     """Where the floor's readings reach an observed wall's plane with no reading of the wall above
     them -- a doorway -- the run goes on over the next room's floor in its own colour (ours)."""

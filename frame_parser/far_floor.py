@@ -313,7 +313,7 @@ def _local_floor(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray,
     floor lacks (boards where this room has carpet, and a wooden desk among what is not floor),
     is then no floor-like colour, and its run stops at its last reading, so its far wall is
     never found. For columns ``min_columns`` together whose topmost floor reading lies past
-    the reliable range (``reliable_far_m``) and whose run is shorter than ``min_run_px`` (after
+    the reliable range (``reliable_far_m``) and whose run is shorter than ``local_floor_run_px`` (after
     the runs through doorways, :func:`frame_parser.doorways.through_openings`), a
     model from the ``local_floor_rows`` rows of floor readings from there down, against
     ``other``, joins ``free`` (this floor's colour goes on mattering: the next room's floor
@@ -323,7 +323,7 @@ def _local_floor(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray,
     rows no run crosses (:func:`frame_parser.floor_texture.bare_faces`). Returns ``columns, stop_rows, length`` with those
     runs replacing theirs (see :func:`frame_parser.floor_colour.run_ends`)."""
     h, w = read.shape
-    short = columns[length < config.min_run_px]
+    short = columns[length < config.local_floor_run_px]
     at = short[depth_m[top[short], short] >= reliable_far_m]
     new_columns, new_stops = [], []
     for piece in np.split(at, np.flatnonzero(np.diff(at) > config.opening_gap_px) + 1):

@@ -77,10 +77,10 @@ def test_a_wall_beyond_the_range_is_found_where_the_floor_seen_in_colour_ends():
     assert np.mean(paper.layout_labels[floor_beyond] == 1) < 0.5
 
 
-def test_a_floor_read_to_the_ranges_end_goes_on_in_its_own_colour():
-    # From 3.9 m on the corridor's floor is boards, read up to the range's end; the floor's colour
-    # model, from all its far readings, hardly knows them, and a wooden dado on the left wall
-    # makes their colour something that is not floor. Their run stopped at their last reading.
+def _boards_corridor(strip_m=None):
+    """:func:`_corridor` with boards on its floor from 3.9 m on, read up to the range's end, and
+    a wooden dado low on the left wall near the camera; ``strip_m`` (near, far): a strip of
+    depths kept in the near floor's colour. Returns the frame and the true labels."""
     frame, depth, truth = _corridor(floor_rgb=(110, 110, 125))
     k, rays_m = _rays()
     with np.errstate(invalid="ignore"):
@@ -89,18 +89,43 @@ def test_a_floor_read_to_the_ranges_end_goes_on_in_its_own_colour():
     rng = np.random.default_rng(7)
     boards = (0.85 + 0.15 * rng.random(truth.shape))[..., None] * np.array([150, 95, 50])
     rgb = frame.rgb.copy()
-    paint = ((truth == 1) & (y_m > 3.9)) | ((truth == 10) & (z_m < 0.9) & (depth < 3.0))
+    paint = (truth == 1) & (y_m > 3.9)
+    if strip_m is not None:
+        paint &= ~((depth > strip_m[0]) & (depth < strip_m[1]))
+    paint |= (truth == 10) & (z_m < 0.9) & (depth < 3.0)
     rgb[paint] = boards[paint].astype(np.uint8)
-    frame = RGBDFrame(rgb, frame.depth_m, k)
-    config = ParserConfig()
-    parse = parse_frame(frame, config, SensorConfig())
-    far = [w for w in parse.walls.walls if w.far and w.axis == 1]
-    assert far and min(abs(abs(w.position_m) - END_WALL_M) for w in far) < 0.04 * END_WALL_M
-    end = truth == 12
-    assert np.mean(parse.layout_labels[end] == np.bincount(parse.layout_labels[end]).argmax()) > 0.8
+    return RGBDFrame(rgb, frame.depth_m, k), truth
 
+
+def _finds_the_end_wall(parse, truth) -> bool:
+    """Whether a far wall stands at the corridor's end and the end wall's pixels get one wall."""
+    far = [w for w in parse.walls.walls if w.far and w.axis == 1]
+    end = truth == 12
+    return bool(far and min(abs(abs(w.position_m) - END_WALL_M) for w in far) < 0.04 * END_WALL_M
+                and np.mean(parse.layout_labels[end] == np.bincount(parse.layout_labels[end]).argmax()) > 0.8)
+
+
+def test_a_floor_read_to_the_ranges_end_goes_on_in_its_own_colour():
+    # From 3.9 m on the corridor's floor is boards, read up to the range's end; the floor's colour
+    # model, from all its far readings, hardly knows them, and a wooden dado on the left wall
+    # makes their colour something that is not floor. Their run stopped at their last reading.
+    frame, truth = _boards_corridor()
+    config = ParserConfig()
+    assert _finds_the_end_wall(parse_frame(frame, config, SensorConfig()), truth)
     off = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, local_floor_rows=0))
     before = parse_frame(frame, off, SensorConfig())
+    assert not any(w.far and w.axis == 1 and abs(abs(w.position_m) - END_WALL_M) < 0.5 for w in before.walls.walls)
+
+
+def test_a_floor_whose_run_stops_a_few_rows_past_its_last_reading_goes_on_in_its_own_colour():
+    # As above, but right past the range's end a strip of the near floor's colour (a grout line,
+    # a tile of another shade): the boards' run goes a few rows over it before it stops.
+    frame, truth = _boards_corridor(strip_m=(4.5, 4.62))
+    config = ParserConfig()
+    assert _finds_the_end_wall(parse_frame(frame, config, SensorConfig()), truth)
+    # Counted as a run over the floor, those few rows kept the local model from being tried.
+    short = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, local_floor_run_px=3))
+    before = parse_frame(frame, short, SensorConfig())
     assert not any(w.far and w.axis == 1 and abs(abs(w.position_m) - END_WALL_M) < 0.5 for w in before.walls.walls)
 
 

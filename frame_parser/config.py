@@ -473,6 +473,10 @@ class FarFloorConfig:
     (a floor and a wall of like colours; ours, :func:`frame_parser.doorways._wall_foot`)."""
     far_opening_foot_colour: float = 6.0
     """... by more than this on average (mean CIELAB, 8-bit units)."""
+    far_opening_sides: bool = True
+    """A far doorway found under a lintel leaves a gap in its far wall's lower-part stretches
+    (``Wall.low_segments_m``): its sides are seen ends, where the layout breaks the wall for the
+    next room's at ``layout.observed_break_weight`` of the discontinuity penalty (ours)."""
     face_to_read: bool = True
     """What stands on a boundary point beyond the range is seen, unread, from it up to the
     column's next reading (a lintel) or the wall's top: ``FarFloor.face_point`` (ours; false: the

@@ -189,6 +189,7 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
     points_m = rays_m[:, :2] * t[:, None]
     far, point_wall = far_walls(points_m, walls, config)  # a wall unread in range often goes on beyond it
     lintel_runs: list[tuple[int, float, np.ndarray, np.ndarray]] = []
+    threshold_columns, threshold_m = np.zeros(0, np.int64), np.zeros((0, 2))
     if config.far_openings and ((beyond & (point_wall >= 0)).any() or (edge is not None and len(edge[0]))):
         first = len(walls.walls)
         wall_lines = {j: (wall.axis, wall.position_m) for j, wall in enumerate(walls.walls)}
@@ -205,6 +206,7 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
             *tried, wall_lines, read, on_floor, index, other, lab, rays_z, intrinsics, frame, config)
         if len(replaced):
             # The doorway's threshold still lies on its wall: its points keep the wall's extent.
+            threshold_columns = columns[np.isin(columns, replaced) & beyond]
             threshold_m = points_m[np.isin(columns, replaced) & beyond]
             all_columns, all_stops, all_lengths = replace_runs(*runs, replaced, replaced_stops, top)
             columns, stop_rows, t, rays_m, beyond = _boundary_points(all_columns, all_stops, all_lengths, intrinsics,
@@ -234,12 +236,44 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
                 face[face_rows[:, gone], np.broadcast_to(columns, face_rows.shape)[:, gone]] = False
                 point_wall[gone] = -1
                 far, point_wall = _kept(far, point_wall, ~dropped, None, len(walls.walls))
-    added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0, far=True)
+    doorways = _doorway_spans(lintel_runs, threshold_columns, threshold_m) if config.far_opening_sides else []
+    added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0,
+                  low_segments_m=_open_at(segments, [(a0, a1) for on_axis, on, a0, a1 in doorways if on_axis == axis
+                                                     and abs(on - position) <= config.observed_rel * abs(position)]),
+                  far=True)
              for k, (axis, position, segments) in enumerate(far)]
     out_walls = WallSet(walls.walls + tuple(added), walls.labels, walls.furniture) if added else walls
     lintels = _lintels(lintel_runs, out_walls, (h, w), config) if lintel_runs else None
     return FarFloor(mask, face, points_m, np.stack([columns, stop_rows + 1], axis=1), out_walls, ~beyond, openings,
                     face_point, line_tolerances(points_m, config), point_wall, lintels)
+
+
+def _doorway_spans(runs: list[tuple[int, float, np.ndarray, np.ndarray]], threshold_columns: np.ndarray,
+                   threshold_m: np.ndarray) -> list[tuple[int, float, float, float]]:
+    """Each far doorway under a lintel (``runs``: its wall's axis and position, m, its columns and
+    lintel rows) as its wall's axis and position and its span along the wall, m: that of its
+    threshold's points (``threshold_m`` (N, 2), Manhattan xy, in ``threshold_columns`` (N,))."""
+    spans = []
+    for axis, position, columns, _ in runs:
+        along = threshold_m[np.isin(threshold_columns, columns), 1 - axis]
+        if len(along) >= 2:
+            spans.append((axis, position, float(along.min()), float(along.max())))
+    return spans
+
+
+def _open_at(segments: tuple[tuple[float, float], ...], spans: list[tuple[float, float]]
+             ) -> tuple[tuple[float, float], ...]:
+    """A far wall's lower-part stretches (:attr:`frame_parser.walls.Wall.low_segments_m`): its
+    ``segments`` (along it, m) less the ``spans`` of the doorways found in it under a lintel --
+    their sides are seen ends, so breaking the wall there costs the layout less (ours); none
+    without such a doorway."""
+    if not spans:
+        return ()
+    pieces = list(segments)
+    for a0, a1 in spans:
+        pieces = [part for s0, s1 in pieces
+                  for part in ((s0, min(s1, a0)), (max(s0, a1), s1)) if part[1] > part[0]]
+    return tuple(pieces)
 
 
 def _lintels(runs: list[tuple[int, float, np.ndarray, np.ndarray]], walls: WallSet, shape: tuple[int, int],

@@ -16,7 +16,7 @@ COLOURS = {"floor": (150, 95, 50), "floor_b": (90, 95, 110), "floor_c": (70, 120
 
 
 def _through(far_door=True, panel=False, next_rgb=COLOURS["next"], seed=0, far_m=FAR_M, next_floor_rgb=None,
-             jambs_rgb=None):
+             jambs_rgb=None, door_x_m=(-0.5, 0.5)):
     """Two doorways in a row: the camera of :func:`tests.test_far_floor._rays` faces a wall y =
     2.5 m (read) with a doorway 1.6 m wide; through it, a room's floor up to its back wall y = 5 m,
     beyond the 4.5 m the sensor reads. With ``far_door`` that wall has a doorway (x -0.5 to 0.5 m,
@@ -24,7 +24,7 @@ def _through(far_door=True, panel=False, next_rgb=COLOURS["next"], seed=0, far_m
     ``next_rgb``. ``panel``: no doorway, a dark panel 1 m wide and 0.7 m high on the wall there
     instead (a low cabinet's front). ``far_m``, ``next_floor_rgb``: that wall's y instead, the
     third room's floor's colour instead. ``jambs_rgb``: the far doorway framed, 6 cm each side, in
-    this colour. Returns the frame and the true label per pixel (1 floor, 10
+    this colour. ``door_x_m``: the far doorway's sides instead. Returns the frame and the true label per pixel (1 floor, 10
     the near wall, 11 the wall beyond the range, 12 the next room's back wall, 13 side walls, 2
     the far doorway's lintel seen from below)."""
     k, rays_m = _rays()
@@ -52,7 +52,7 @@ def _through(far_door=True, panel=False, next_rgb=COLOURS["next"], seed=0, far_m
     # Room by room: the first room, through the near doorway the second, through the far one the third.
     rooms = [(0.0, NEAR_M, 1.6, "floor", 10, "near", lambda t: door(t, -0.8, 0.8, 2.1)),
              (NEAR_M, far_m, 2.5, "floor_b", 11, "far",
-              (lambda t: door(t, -0.5, 0.5, 2.0)) if far_door else (lambda t: np.zeros(t.shape, bool))),
+              (lambda t: door(t, *door_x_m, 2.0)) if far_door else (lambda t: np.zeros(t.shape, bool))),
              (far_m, NEXT_M, 3.0, "floor_c", 12, "next", lambda t: np.zeros(t.shape, bool))]
     for y0, y1, half_width, floor, code, wall, opening in rooms:
         in_room = label == 0
@@ -62,12 +62,13 @@ def _through(far_door=True, panel=False, next_rgb=COLOURS["next"], seed=0, far_m
         put(in_room & (side_t * ry >= y0) & (side_t * ry < y1), side_t, 13, COLOURS["sides"])
         wall_t = plane_y(y1)
         if panel and code == 11:
-            put(in_room & door(wall_t, -0.5, 0.5, 0.7), wall_t, 11, COLOURS["panel"])
+            put(in_room & door(wall_t, *door_x_m, 0.7), wall_t, 11, COLOURS["panel"])
         if code == 11 and far_door:  # the lintel's underside, 0.1 m deep, in shade (not scored)
             back_t = plane_y(y1 + 0.1)
             put(in_room & opening(wall_t) & (back_t * rz + HEIGHT_M > 2.0), wall_t, 2, COLOURS["underside"])
         if code == 11 and far_door and jambs_rgb is not None:
-            put(in_room & (door(wall_t, -0.56, -0.5, 2.0) | door(wall_t, 0.5, 0.56, 2.0)), wall_t, 11, jambs_rgb)
+            x0, x1 = door_x_m
+            put(in_room & (door(wall_t, x0 - 0.06, x0, 2.0) | door(wall_t, x1, x1 + 0.06, 2.0)), wall_t, 11, jambs_rgb)
         put(in_room & ~opening(wall_t), wall_t, code, next_rgb if code == 12 else COLOURS[wall])
     rng = np.random.default_rng(seed)
     rgb = colour * (0.85 + 0.15 * rng.random(label.shape))[..., None]
@@ -107,6 +108,23 @@ def test_the_next_rooms_wall_is_found_through_a_doorway_in_a_wall_beyond_the_ran
     before = parse_frame(frame, _off(config), SensorConfig())
     assert not _share(before, truth == 12, NEXT_M)[1]
     assert _share(before, truth == 12, FAR_M)[0] > 0.8
+
+
+def test_the_next_rooms_wall_shows_through_a_narrow_doorway_beyond_the_range():
+    # A 0.7 m doorway: found, but two breaks at the discontinuity penalty each cost the layout
+    # more than the next room's wall saves in so few columns -- unless the doorway's sides are
+    # seen ends of the wall's lower part.
+    frame, truth = _through(door_x_m=(-0.35, 0.35))
+    config = ParserConfig()
+    parse = parse_frame(frame, config, SensorConfig())
+    far = [w for w in parse.walls.walls if w.far and abs(abs(w.position_m) - FAR_M) < 0.07 * FAR_M]
+    assert far and any(len(w.low_segments_m) == 2 for w in far)  # the wall's foot either side of the doorway
+    assert _share(parse, truth == 12, NEXT_M)[0] > 0.9
+    assert _share(parse, truth == 11, FAR_M)[0] > 0.95
+    sideless = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, far_opening_sides=False))
+    before = parse_frame(frame, sideless, SensorConfig())
+    assert before.far_floor.lintels is not None  # found all the same
+    assert _share(before, truth == 12, NEXT_M)[0] < 0.1
 
 
 def test_the_next_room_of_the_walls_colour_is_seen_under_the_lintel():

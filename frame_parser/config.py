@@ -222,6 +222,10 @@ class WallsConfig:
     in one plane with it (ours; 0 = every stretch), m."""
     protrusion_depth_m: tuple[float, float] = (0.1, 1.0)
     """... when the wall behind it is this far behind it, m."""
+    protrusion_back_seen_m: float = 0.3
+    """... and seen over this much at least, its stretches together: a sliver of a wall seen past
+    the plane's end (a reveal at a corridor's end, fitted far off its axis) is no wall a cabinet
+    stands before (ours; 0 = any), m."""
     protrusion_gap_m: float = 0.1
     """... and shows within this of its ends (beyond what its own side face hides), m."""
     protrusion_edge_floor_m: float = 0.4

@@ -78,7 +78,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
     hangs from above.
     ``point_ends`` (wall index -> first, last): where each wall's points end, for the corner
     tests (its segments end at their bins' edges, up to a bin or more beyond).
-    The wall behind must show beyond one end at least. The perpendicular walls that join
+    The wall behind must show beyond one end at least, and be seen over
+    ``protrusion_back_seen_m`` at least in all. The perpendicular walls that join
     its ends to the wall behind -- its side faces -- go with it. A plane that
     reaches the seen ceiling is kept (a chimney breast, a column). Paper
     Sec. II-D counts tall cabinets and partitions as walls; the ground truth
@@ -127,6 +128,8 @@ def protrusions(walls: list[Wall], config: WallsConfig, ceiling_height_m: float 
             seen = back.segments_m if origin is None else [
                 s for w in walls if w.axis == back.axis and origin[w.wall_id] == origin[back.wall_id]
                 for s in w.segments_m]
+            if sum(s1 - s0 for s0, s1 in seen) < config.protrusion_back_seen_m:
+                continue  # a sliver of a wall: no wall that furniture stands before
             projected = [(s0 * ratio, s1 * ratio) for s0, s1 in seen]
             reach0 = abs(n0) * (1 - ratio) + gap
             reach1 = abs(n1) * (1 - ratio) + gap

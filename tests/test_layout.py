@@ -435,6 +435,25 @@ def test_furniture_in_front_of_a_wall_seen_beyond_both_its_ends_is_not_a_wall():
     assert protrusions(_cabinet_scene(0.6), WallsConfig(protrusion_width_m=(0.0, 0.0))) == set()
 
 
+def test_a_wall_cut_by_the_images_side_is_no_cabinet_before_a_sliver_of_wall_past_its_end():
+    """The face of :func:`_cabinet_scene`, its near end cut by the image's side, the wall behind
+    seen past its far end only: furniture when that wall is seen over 0.4 m, a wall when over a
+    0.25 m sliver of it only (a reveal seen at a corridor's end) -- unless any sliver will do."""
+    import dataclasses
+
+    from frame_parser.config import WallsConfig
+    from frame_parser.furniture import protrusions
+
+    config = WallsConfig()
+    cut = {0: (True, False)}
+    face, wall, side, corner = _cabinet_scene(0.6)
+    seen = [face, dataclasses.replace(wall, segments_m=((1.0, 1.4),)), side, corner]
+    assert protrusions(seen, config, at_border=cut) == {0, 2}
+    sliver = [face, dataclasses.replace(wall, segments_m=((1.0, 1.25),)), side, corner]
+    assert protrusions(sliver, config, at_border=cut) == set()
+    assert protrusions(sliver, dataclasses.replace(config, protrusion_back_seen_m=0.0), at_border=cut) == {0, 2}
+
+
 def test_a_sliver_fitted_with_a_cabinet_front_does_not_widen_it():
     """A door's reveal 0.15 m wide, 0.4 m along the line from a cabinet's front, fitted in one plane
     with it: the cabinet is still furniture; a stretch wider than ``protrusion_sliver_m``, or the

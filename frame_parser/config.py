@@ -516,9 +516,9 @@ class FarFloorConfig:
     """A bare stretch spans at least this many of those spacings of floor depth ..."""
     bare_rows: int = 4
     """... where one spacing spans at least this many rows (the grout lines there are resolved) ..."""
-    bare_height_m: float = 1.0
-    """... and is this tall stood up at its foot (a wall's face to a sill or the ceiling, not a
-    patch of floor between converging lines), m ..."""
+    bare_height_m: float = 0.8
+    """... and is this tall stood up at its foot (a wall's face to a sill, a rail or the ceiling,
+    not a patch of floor between converging lines), m ..."""
     bare_free_share: float = 0.8
     """... with at least this share of its pixels floor-like (colour alone would not stop the run)."""
     bare_window_px: int = 21

@@ -488,6 +488,32 @@ def test_a_pale_wall_over_pale_tiles_stops_the_far_floor_at_its_foot():
                    for w in before.walls.walls)
 
 
+def test_a_pale_wall_with_a_rail_low_on_it_stops_the_far_floor_at_its_foot():
+    """As above, with a dark rail across the end wall 0.85-0.9 m above the floor (a dado rail, a
+    table's top before it): the bare stretch under it is 0.85 m tall, the one over it taller.
+    Were only a metre's stretch a wall's face, the run would go on up the wall to the rail, and no
+    far wall stand at its foot."""
+    frame, depth, truth = _tiled_corridor()
+    _, rays_m = _rays()
+    with np.errstate(invalid="ignore"):
+        z_m = depth * rays_m[..., 2] + HEIGHT_M
+    rgb = frame.rgb.copy()
+    rgb[(truth == 12) & (z_m > 0.85) & (z_m < 0.9)] = (70, 60, 50)
+    frame = dataclasses.replace(frame, rgb=rgb)
+    config = ParserConfig()
+
+    def end_wall_share(parse):
+        far = [w for w in parse.walls.walls if w.far and w.axis == 1
+               and abs(abs(w.position_m) - END_WALL_M) < 0.04 * END_WALL_M]
+        return max((np.mean(parse.layout_labels[truth == 12] == 10 + w.wall_id) for w in far), default=0.0)
+
+    parse = parse_frame(frame, config, SensorConfig())
+    assert end_wall_share(parse) > 0.8
+    assert np.mean(truth[parse.far_floor.mask] == 1) > 0.95  # the far floor stays off the wall's face
+    metre = dataclasses.replace(config, far_floor=dataclasses.replace(config.far_floor, bare_height_m=1.0))
+    assert end_wall_share(parse_frame(frame, metre, SensorConfig())) < 0.5
+
+
 def test_a_plain_floor_has_no_texture_to_lack():
     """Without edgels among the floor's readings there is no spacing, and no bare stretch."""
     from frame_parser.floor_texture import bare_faces

@@ -206,8 +206,8 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
             *tried, wall_lines, read, on_floor, index, other, lab, rays_z, intrinsics, frame, config)
         if len(replaced):
             # The doorway's threshold still lies on its wall: its points keep the wall's extent.
-            threshold_columns = columns[np.isin(columns, replaced) & beyond]
-            threshold_m = points_m[np.isin(columns, replaced) & beyond]
+            at_threshold = np.isin(columns, replaced) & beyond
+            threshold_columns, threshold_m = columns[at_threshold], points_m[at_threshold]
             all_columns, all_stops, all_lengths = replace_runs(*runs, replaced, replaced_stops, top)
             columns, stop_rows, t, rays_m, beyond = _boundary_points(all_columns, all_stops, all_lengths, intrinsics,
                                                                      frame, config, far_m, reliable_m)
@@ -238,9 +238,7 @@ def find_far_floor(rgb: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntri
                 far, point_wall = _kept(far, point_wall, ~dropped, None, len(walls.walls))
     doorways = _doorway_spans(lintel_runs, threshold_columns, threshold_m) if config.far_opening_sides else []
     added = [Wall(len(walls.walls) + k, axis, position, segments, True, (), (0.0, float(top_height)), 0,
-                  low_segments_m=_open_at(segments, [(a0, a1) for on_axis, on, a0, a1 in doorways if on_axis == axis
-                                                     and abs(on - position) <= config.observed_rel * abs(position)]),
-                  far=True)
+                  low_segments_m=_open_at(segments, axis, position, doorways, config.observed_rel), far=True)
              for k, (axis, position, segments) in enumerate(far)]
     out_walls = WallSet(walls.walls + tuple(added), walls.labels, walls.furniture) if added else walls
     lintels = _lintels(lintel_runs, out_walls, (h, w), config) if lintel_runs else None
@@ -261,12 +259,15 @@ def _doorway_spans(runs: list[tuple[int, float, np.ndarray, np.ndarray]], thresh
     return spans
 
 
-def _open_at(segments: tuple[tuple[float, float], ...], spans: list[tuple[float, float]]
-             ) -> tuple[tuple[float, float], ...]:
+def _open_at(segments: tuple[tuple[float, float], ...], axis: int, position: float,
+             doorways: list[tuple[int, float, float, float]], rel: float) -> tuple[tuple[float, float], ...]:
     """A far wall's lower-part stretches (:attr:`frame_parser.walls.Wall.low_segments_m`): its
-    ``segments`` (along it, m) less the ``spans`` of the doorways found in it under a lintel --
+    ``segments`` (along it, m) less the spans of the ``doorways`` (:func:`_doorway_spans`) found
+    under a lintel on its line (``axis``, ``position``, m; within ``rel`` of its distance) --
     their sides are seen ends, so breaking the wall there costs the layout less (ours); none
     without such a doorway."""
+    spans = [(a0, a1) for on_axis, on, a0, a1 in doorways
+             if on_axis == axis and abs(on - position) <= rel * abs(position)]
     if not spans:
         return ()
     pieces = list(segments)
@@ -347,8 +348,8 @@ def _local_floor(columns: np.ndarray, stop_rows: np.ndarray, length: np.ndarray,
     floor lacks (boards where this room has carpet, and a wooden desk among what is not floor),
     is then no floor-like colour, and its run stops at its last reading, so its far wall is
     never found. For columns ``min_columns`` together whose topmost floor reading lies past
-    the reliable range (``reliable_far_m``) and whose run is shorter than ``local_floor_run_px`` (after
-    the runs through doorways, :func:`frame_parser.doorways.through_openings`), a
+    the reliable range (``reliable_far_m``) and whose run is shorter than ``local_floor_run_px``
+    (after the runs through doorways, :func:`frame_parser.doorways.through_openings`), a
     model from the ``local_floor_rows`` rows of floor readings from there down, against
     ``other``, joins ``free`` (this floor's colour goes on mattering: the next room's floor
     past a strip of boards) for a new run -- unless those readings look like the floor to its
